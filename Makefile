@@ -1,0 +1,37 @@
+# The verbs users type. Every target sets itself up through `install` (creates .venv once).
+PYTHON ?= python3.11
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+# One BLAS/OpenMP thread per process: measured 3x faster TD3 than leaving it unset.
+export OMP_NUM_THREADS ?= 1
+export MKL_NUM_THREADS ?= 1
+
+.PHONY: install test test-fast bench lint experts
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml constraints.txt
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[test]'
+	touch $(STAMP)
+
+test: install
+	$(BIN)/pytest
+
+test-fast: install
+	$(BIN)/pytest -m "not slow"
+
+# Until the suites issue lands: the simulated human's own skill on a few tasks, measured now.
+bench: install
+	$(BIN)/benchsuite experts --tasks reach-v3 drawer-close-v3 button-press-topdown-v3 door-open-v3 \
+		pick-place-v3 --episodes 10
+
+experts: install
+	$(BIN)/benchsuite experts --episodes 10
+
+lint: install
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .

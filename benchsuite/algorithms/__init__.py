@@ -1,0 +1,1 @@
+"""Built-in algorithm plugins register here (`ALGORITHMS.register`)."""

@@ -1,0 +1,224 @@
+"""The `benchsuite` command: parses arguments, calls the modules, prints with rich.
+
+Exit codes: 0 success; 1 some runs failed; 2 bad input (no traceback unless --debug).
+"""
+
+import argparse
+import json
+import sys
+import traceback
+
+from rich.console import Console
+from rich.table import Table
+
+from benchsuite.errors import BadInput
+from benchsuite.registry import ALGORITHMS, HUMANS, TASKS
+
+console = Console()
+errors = Console(stderr=True)
+
+
+def _summary(obj) -> str:
+    describe = getattr(obj, "describe", None)
+    if callable(describe) and not isinstance(obj, type):
+        return describe()
+    doc = (obj.__doc__ or "").strip()
+    return doc.splitlines()[0] if doc else ""
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    listing = {
+        registry.kind + "s": [
+            {"name": name, "origin": registry.origin(name), "summary": _summary(registry.get(name))}
+            for name in registry.names()
+        ]
+        for registry in (ALGORITHMS, HUMANS, TASKS)
+    }
+    if args.json:
+        print(json.dumps(listing, indent=2))
+        return 0
+    for kind, entries in listing.items():
+        table = Table(title=f"{kind} ({len(entries)})", title_justify="left")
+        for column in ("name", "origin", "summary"):
+            table.add_column(column)
+        for entry in entries:
+            table.add_row(entry["name"], entry["origin"], entry["summary"])
+        console.print(table)
+    return 0
+
+
+def cmd_experts(args: argparse.Namespace) -> int:
+    from benchsuite.experts import measure_expert
+
+    if args.episodes < 1:
+        raise BadInput(f"--episodes must be at least 1, got {args.episodes}")
+    tasks = [TASKS.get(name) for name in (args.tasks or TASKS.names())]
+    reports = []
+    with console.status("measuring experts") as status:
+        for task in tasks:
+            status.update(f"measuring the expert on {task.name}")
+            reports.append(measure_expert(task, args.episodes, args.horizon))
+    if args.json:
+        print(json.dumps([r.as_dict() for r in reports], indent=2))
+        return 0
+    table = Table(title=f"scripted experts, {args.episodes} fixed evaluation goals per task")
+    for column in ("task", "success", "steps to success (mean / max)", "return", "steps/s"):
+        table.add_column(column, justify="left" if column == "task" else "right")
+    for r in reports:
+        steps = (
+            "-"
+            if r.mean_steps_to_success is None
+            else (f"{r.mean_steps_to_success:.0f} / {r.max_steps_to_success}")
+        )
+        style = None if r.success_rate >= 0.9 else "yellow"
+        table.add_row(
+            r.task,
+            f"{r.success_rate:.2f}",
+            steps,
+            f"{r.mean_return:.0f}",
+            f"{r.steps_per_s:.0f}",
+            style=style,
+        )
+    console.print(table)
+    return 0
+
+
+HUMAN_FLAGS = {
+    "epsilon": float,
+    "kappa": float,
+    "false_alarm": float,
+    "rule": str,
+    "threshold": float,
+    "mistake": str,
+    "mistake_scale": float,
+    "takeover_steps": int,
+    "release": str,
+    "release_compliant_steps": int,
+    "delay": int,
+}
+
+
+def cmd_human_inspect(args: argparse.Namespace) -> int:
+    from benchsuite.humans.inspect import inspect_human
+
+    task = TASKS.get(args.task)
+    spec = {"model": "simulated"}
+    spec.update(
+        {name: getattr(args, name) for name in HUMAN_FLAGS if getattr(args, name) is not None}
+    )
+    with console.status(f"running the human over a {args.agent} agent on {task.name}"):
+        report = inspect_human(
+            task,
+            spec,
+            args.agent,
+            args.agent_scale,
+            args.steps,
+            args.seed,
+            args.horizon,
+            args.gamma,
+        )
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    human = (
+        ", ".join(f"{key}={value}" for key, value in spec.items() if key != "model") or "defaults"
+    )
+    table = Table(
+        title=f"simulated human ({human}) over a {args.agent} agent on {task.name}, "
+        f"{report['steps']} steps, seed {args.seed}"
+    )
+    table.add_column("figure")
+    table.add_column("value", justify="right")
+    table.add_column("meaning")
+    for key, meaning in FIGURE_MEANINGS.items():
+        table.add_row(key, _fmt(report[key]), meaning)
+    console.print(table)
+    return 0
+
+
+FIGURE_MEANINGS = {
+    "intervention_rate": "psi: share of steps in human control",
+    "human_steps": "steps in human control",
+    "takeovers": "takeover starts",
+    "epsilon_hat": "share of human actions that violate C",
+    "kappa_hat": "share of undesired proposals let through (decision steps)",
+    "kappa_joint_hat": "share of all steps with an undesired proposal let through (eq. 5)",
+    "false_alarm_hat": "share of compliant proposals taken over (decision steps)",
+    "violations_discounted": "S: mean discounted violations per completed episode (eq. 2)",
+    "bound": "(kappa_joint_hat + epsilon_hat * psi) / (1 - gamma) (eq. 7)",
+    "bound_holds": "S <= bound",
+    "episodes": "completed episodes",
+    "success_rate": "completed episodes solved under shared control",
+    "unrealised_mistakes": "mistakes that no draw could make violate C",
+}
+
+
+def _fmt(value) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.3f}"
+    return str(value)
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="benchsuite", description=__doc__.splitlines()[0])
+    parser.add_argument("--debug", action="store_true", help="show tracebacks")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    listing = commands.add_parser("list", help="registered algorithms, humans and tasks")
+    listing.add_argument("--json", action="store_true")
+    listing.set_defaults(handler=cmd_list)
+
+    experts = commands.add_parser("experts", help="measure each task's scripted expert")
+    experts.add_argument("--tasks", nargs="+", metavar="TASK", help="default: all tasks")
+    experts.add_argument("--episodes", type=_positive_int, default=10)
+    experts.add_argument("--horizon", type=_positive_int, default=None)
+    experts.add_argument("--json", action="store_true")
+    experts.set_defaults(handler=cmd_experts)
+
+    human = commands.add_parser("human", help="simulated humans").add_subparsers(
+        dest="human_command", required=True, metavar="COMMAND"
+    )
+    inspect = human.add_parser("inspect", help="a human over a stand-in agent: its figures")
+    inspect.add_argument("--task", required=True)
+    for name, kind in HUMAN_FLAGS.items():
+        inspect.add_argument("--" + name.replace("_", "-"), type=kind, default=None)
+    from benchsuite.humans.inspect import AGENTS
+
+    inspect.add_argument("--agent", choices=AGENTS, default="random")
+    inspect.add_argument(
+        "--agent-scale",
+        type=float,
+        default=None,
+        help="noise std of noisy-expert (0.1), action scale of slow-expert (0.5)",
+    )
+    inspect.add_argument("--steps", type=_positive_int, default=2000)
+    inspect.add_argument("--seed", type=int, default=0)
+    inspect.add_argument("--horizon", type=_positive_int, default=None)
+    inspect.add_argument("--gamma", type=float, default=0.99)
+    inspect.add_argument("--json", action="store_true")
+    inspect.set_defaults(handler=cmd_human_inspect)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except BadInput as error:
+        if args.debug:
+            traceback.print_exc()
+        errors.print(f"[bold red]error:[/] {error}", highlight=False)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

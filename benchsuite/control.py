@@ -1,0 +1,64 @@
+"""SharedControl: the Gymnasium wrapper that puts a human in the loop (eq. 3 of the source paper).
+
+The wrapped learner's action is the agent's proposal; the human judges it and, when it steps in,
+its own action is executed instead. Any Gymnasium learner (stock SB3 included) trains inside it.
+Every step's `info` carries the step record:
+
+    takeover        the human is in control this step (I_t = 1)
+    takeover_start  first step of a takeover
+    decision        the human was free to choose this step (not held by a takeover or a delay)
+    novice_action   the agent's proposal (clipped to the action box)
+    behavior_action what was executed
+    agent_violation C(s, proposal)
+    violation       C(s, executed action)
+    human_error     the human issued an undesired action (in control and violation)
+    missed          the proposal was undesired and the human did not step in
+
+The same flags go to `self.log` (a ComplianceLog) for the compliance figures of any stretch.
+"""
+
+import gymnasium as gym
+import numpy as np
+
+from benchsuite.metrics import ComplianceLog
+
+
+class SharedControl(gym.Wrapper):
+    def __init__(self, env: gym.Env, human):
+        super().__init__(env)
+        self.human = human
+        self.log = ComplianceLog()
+        self._low, self._high = env.action_space.low, env.action_space.high
+        self._obs: np.ndarray | None = None
+        self._t = 0
+        self._was_takeover = False
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.human.reset()
+        self._obs, self._t, self._was_takeover = obs, 0, False
+        return obs, info
+
+    def step(self, action):
+        proposal = np.clip(np.asarray(action, dtype=self._low.dtype), self._low, self._high)
+        decided = self.human.step(self._obs, proposal)
+        takeover = decided.takeover
+        executed = decided.action if takeover else proposal
+        obs, reward, terminated, truncated, info = self.env.step(executed)
+        record = {
+            "takeover": takeover,
+            "takeover_start": takeover and not self._was_takeover,
+            "decision": decided.decision,
+            "agent_violation": decided.agent_violation,
+            "violation": decided.action_violation if takeover else decided.agent_violation,
+        }
+        self.log.append(self._t, terminated or truncated, **record)
+        info.update(
+            record,
+            novice_action=proposal,
+            behavior_action=np.asarray(executed, dtype=self._low.dtype),
+            human_error=takeover and decided.action_violation,
+            missed=not takeover and decided.agent_violation,
+        )
+        self._obs, self._t, self._was_takeover = obs, self._t + 1, takeover
+        return obs, reward, terminated, truncated, info

@@ -1,0 +1,56 @@
+"""Evaluation: a deterministic policy alone on a task's fixed evaluation goals.
+
+An episode succeeds when `info["success"]` was 1 at any of its steps (Meta-World computes it
+per step and it can fall back to 0); the task envs report that as `info["is_success"]`.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from benchsuite.tasks import Task
+
+Policy = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Episode:
+    success: bool
+    episode_return: float
+    length: int
+    steps_to_success: int | None  # first step (1-based) at which the task was solved
+
+
+def run_episode(env: gym.Env, policy: Policy, goal=None) -> Episode:
+    obs, _ = env.reset(options={"goal": goal})
+    total, steps, first_success = 0.0, 0, None
+    done = False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        total += reward
+        steps += 1
+        if first_success is None and info["is_success"]:
+            first_success = steps
+        done = terminated or truncated
+    return Episode(first_success is not None, total, steps, first_success)
+
+
+def evaluate(
+    policy: Policy, task: Task, episodes: int, horizon: int | None = None
+) -> list[Episode]:
+    """Runs `policy` once on each of the task's first `episodes` evaluation goals."""
+    env = task.make_env(seed=0, horizon=horizon)
+    try:
+        return [run_episode(env, policy, goal) for goal in task.eval_goals(episodes)]
+    finally:
+        env.close()
+
+
+def success_rate(episodes: list[Episode]) -> float:
+    return float(np.mean([e.success for e in episodes]))
+
+
+def mean_return(episodes: list[Episode]) -> float:
+    return float(np.mean([e.episode_return for e in episodes]))

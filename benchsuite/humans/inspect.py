@@ -1,0 +1,67 @@
+"""`benchsuite human inspect`: a human over a stand-in agent, and the compliance figures it gives.
+
+Stand-in agents: `random` (uniform actions), `expert` (the task's expert), `noisy-expert`
+(expert plus Gaussian noise of std `scale`, default 0.1), `slow-expert` (the expert's action
+times `scale`, default 0.5: slower, same intention). A user calibrates a human with it.
+"""
+
+import numpy as np
+
+from benchsuite.control import SharedControl
+from benchsuite.evaluation import Policy
+from benchsuite.humans import make_human
+from benchsuite.tasks import Task
+
+AGENTS = ("random", "expert", "noisy-expert", "slow-expert")
+DEFAULT_SCALE = {"noisy-expert": 0.1, "slow-expert": 0.5}
+
+
+def stand_in_agent(kind: str, task: Task, scale: float | None, seed: int) -> Policy:
+    rng = np.random.default_rng(seed + 1)
+    expert = task.make_expert()
+    scale = DEFAULT_SCALE.get(kind) if scale is None else scale
+    if kind == "random":
+        return lambda obs: rng.uniform(-1.0, 1.0, size=4).astype(np.float32)
+    if kind == "expert":
+        return expert
+    if kind == "noisy-expert":
+        return lambda obs: np.clip(expert(obs) + rng.normal(0.0, scale, 4), -1, 1).astype(
+            np.float32
+        )
+    if kind == "slow-expert":
+        return lambda obs: (expert(obs) * scale).astype(np.float32)
+    raise ValueError(f"unknown stand-in agent {kind!r}; choose from {', '.join(AGENTS)}")
+
+
+def inspect_human(
+    task: Task,
+    human_spec: dict,
+    agent: str = "random",
+    agent_scale: float | None = None,
+    steps: int = 2000,
+    seed: int = 0,
+    horizon: int | None = None,
+    gamma: float = 0.99,
+) -> dict:
+    human = make_human(human_spec, task, seed)
+    env = SharedControl(task.make_env(seed, horizon), human)
+    policy = stand_in_agent(agent, task, agent_scale, seed)
+    obs, _ = env.reset(seed=seed)
+    successes = []
+    for _ in range(steps):
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        if terminated or truncated:
+            successes.append(info["is_success"])
+            obs, _ = env.reset()
+    env.close()
+    figures = env.log.figures(gamma=gamma)
+    return {
+        "task": task.name,
+        "agent": agent,
+        "agent_scale": DEFAULT_SCALE.get(agent) if agent_scale is None else agent_scale,
+        "human": human.config.model_dump(),
+        **figures,
+        "success_rate": float(np.mean(successes)) if successes else None,
+        "mistakes": human.mistakes,
+        "unrealised_mistakes": human.unrealised_mistakes,
+    }

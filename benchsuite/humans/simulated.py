@@ -1,0 +1,207 @@
+"""The simulated human: an expert with a tunable error rate (epsilon) and miss rate (kappa).
+
+At every step the agent proposes an action; the human judges it with its intention rule C and
+decides whether to step in (eq. 3 of the source paper):
+- a proposal that violates C: the human steps in with probability 1 - kappa;
+- a compliant proposal: it steps in with probability `false_alarm` (default 0).
+In control, the human issues the expert's action, except with probability epsilon a mistake:
+drawn from the chosen kind (uniform random action, expert plus Gaussian noise, no-op) until C
+flags it, up to `mistake_tries` draws; a mistake that cannot be made to violate C in a state
+is issued anyway and counted in `unrealised_mistakes`, so epsilon-hat shows the shortfall.
+
+Takeover dynamics: a takeover lasts at least `takeover_steps`; with `release: after` the human
+then decides afresh, with `release: compliant` it keeps control until the agent's proposals
+were compliant for `release_compliant_steps` steps in a row. `delay` steps pass between the
+decision to step in and the takeover. The defaults (1 step, after, no delay) give a fresh
+decision at every step: exactly eq. 3.
+
+Fatigue (off by default): a workload L in [0, 1] rises by `rate` per human-controlled step and
+falls by `recovery` per agent-controlled step; the human then errs and misses at
+    epsilon_t = epsilon + (1 - epsilon) * epsilon_gain * L
+    kappa_t = kappa + (1 - kappa) * kappa_gain * L
+"""
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from benchsuite.humans.rules import make_rule
+from benchsuite.registry import HUMANS
+from benchsuite.tasks import Task
+
+
+class FatigueConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    rate: float = Field(0.01, ge=0.0, le=1.0, description="workload added per human step")
+    recovery: float = Field(0.005, ge=0.0, le=1.0, description="workload removed per idle step")
+    epsilon_gain: float = Field(0.5, ge=0.0, le=1.0, description="share of 1 - epsilon at L = 1")
+    kappa_gain: float = Field(0.5, ge=0.0, le=1.0, description="share of 1 - kappa at L = 1")
+
+
+class SimulatedHumanConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    model: Literal["simulated"] = "simulated"
+    epsilon: float = Field(
+        0.0, ge=0.0, le=1.0, description="probability an issued action is a mistake"
+    )
+    kappa: float = Field(
+        0.0, ge=0.0, le=1.0, description="probability of missing an undesired proposal"
+    )
+    false_alarm: float = Field(
+        0.0, ge=0.0, le=1.0, description="probability of stepping in on a fine one"
+    )
+    rule: Literal["direction", "gap_linf", "gap_l2"] = "direction"
+    threshold: float | None = Field(None, description="the rule's threshold; None: its default")
+    mistake: Literal["uniform", "noise", "noop"] = "uniform"
+    mistake_scale: float = Field(0.5, gt=0.0, description="std of the `noise` mistake")
+    mistake_tries: int = Field(50, ge=1, description="draws to find a mistake that violates C")
+    takeover_steps: int = Field(1, ge=1, description="minimum length of a takeover")
+    release: Literal["after", "compliant"] = "after"
+    release_compliant_steps: int = Field(3, ge=1, description="k of `release: compliant`")
+    delay: int = Field(0, ge=0, description="steps from the decision to the takeover")
+    fatigue: FatigueConfig | None = None
+
+    @model_validator(mode="after")
+    def _threshold_in_range(self) -> "SimulatedHumanConfig":
+        if self.threshold is None:
+            return self
+        if self.rule == "direction" and not -1.0 <= self.threshold < 1.0:
+            raise ValueError(
+                f"threshold of rule 'direction' is a cosine in [-1, 1), got {self.threshold}"
+            )
+        if self.rule != "direction" and self.threshold <= 0.0:
+            raise ValueError(
+                f"threshold of rule {self.rule!r} is a distance > 0, got {self.threshold}"
+            )
+        return self
+
+
+@dataclass(frozen=True)
+class HumanStep:
+    """What the human did at one step (SharedControl turns it into the step record)."""
+
+    takeover: bool  # the human's action is executed this step
+    decision: bool  # the human was free to choose this step (not held by a takeover or a delay)
+    action: np.ndarray | None  # the issued action when in control
+    agent_violation: bool  # C(s, proposal)
+    action_violation: bool  # C(s, issued action); False when not in control
+
+
+@HUMANS.register("simulated")
+class SimulatedHuman:
+    """Scripted expert with tunable epsilon, kappa, false alarms, takeover dynamics and fatigue."""
+
+    Config = SimulatedHumanConfig
+
+    def __init__(self, config: SimulatedHumanConfig, task: Task, seed: int):
+        self.config = config
+        self.rule = make_rule(config.rule, config.threshold)
+        self.expert = task.make_expert()
+        self.rng = np.random.default_rng(seed)
+        self.workload = 0.0
+        self.mistakes = 0
+        self.unrealised_mistakes = 0
+        self.reset()
+
+    def reset(self) -> None:
+        """A new episode: no takeover in progress (workload carries over)."""
+        self._in_control = False
+        self._control_left = 0
+        self._compliant_streak = 0
+        self._pending: int | None = None
+
+    def violates(self, obs: np.ndarray, action: np.ndarray) -> bool:
+        return self.rule.violates(action, self.expert(obs))
+
+    @property
+    def epsilon_now(self) -> float:
+        return self._fatigued(self.config.epsilon, "epsilon_gain")
+
+    @property
+    def kappa_now(self) -> float:
+        return self._fatigued(self.config.kappa, "kappa_gain")
+
+    def step(self, obs: np.ndarray, proposal: np.ndarray) -> HumanStep:
+        expert = self.expert(obs)
+        agent_violation = self.rule.violates(proposal, expert)
+        takeover, decision = self._gate(agent_violation)
+        action, action_violation = None, False
+        if takeover:
+            action = self._issue(expert)
+            action_violation = self.rule.violates(action, expert)
+        self._update_workload(takeover)
+        return HumanStep(takeover, decision, action, agent_violation, action_violation)
+
+    def _gate(self, agent_violation: bool) -> tuple[bool, bool]:
+        """(takeover, decision) for this step, advancing the takeover state."""
+        cfg = self.config
+        if self._in_control and self._holds_control():
+            self._control_left -= 1
+            self._compliant_streak = 0 if agent_violation else self._compliant_streak + 1
+            return True, False
+        self._in_control = False
+        if self._pending is not None:
+            self._pending -= 1
+            if self._pending > 0:
+                return False, False
+            self._pending = None
+            self._start_takeover(agent_violation)
+            return True, False
+        step_in = self.rng.random() < (1.0 - self.kappa_now if agent_violation else cfg.false_alarm)
+        if not step_in:
+            return False, True
+        if cfg.delay > 0:
+            self._pending = cfg.delay
+            return False, True
+        self._start_takeover(agent_violation)
+        return True, True
+
+    def _holds_control(self) -> bool:
+        if self._control_left > 0:
+            return True
+        return (
+            self.config.release == "compliant"
+            and self._compliant_streak < self.config.release_compliant_steps
+        )
+
+    def _start_takeover(self, agent_violation: bool) -> None:
+        self._in_control = True
+        self._control_left = self.config.takeover_steps - 1
+        self._compliant_streak = 0 if agent_violation else 1
+
+    def _issue(self, expert: np.ndarray) -> np.ndarray:
+        if self.rng.random() >= self.epsilon_now:
+            return expert
+        self.mistakes += 1
+        for _ in range(self.config.mistake_tries):
+            mistake = self._draw_mistake(expert)
+            if self.rule.violates(mistake, expert):
+                return mistake
+        self.unrealised_mistakes += 1
+        return mistake
+
+    def _draw_mistake(self, expert: np.ndarray) -> np.ndarray:
+        kind = self.config.mistake
+        if kind == "uniform":
+            return self.rng.uniform(-1.0, 1.0, size=expert.shape).astype(np.float32)
+        if kind == "noise":
+            noise = self.rng.normal(0.0, self.config.mistake_scale, size=expert.shape)
+            return np.clip(expert + noise, -1.0, 1.0).astype(np.float32)
+        return np.zeros_like(expert)
+
+    def _fatigued(self, base: float, gain: str) -> float:
+        fatigue = self.config.fatigue
+        if fatigue is None:
+            return base
+        return base + (1.0 - base) * getattr(fatigue, gain) * self.workload
+
+    def _update_workload(self, takeover: bool) -> None:
+        fatigue = self.config.fatigue
+        if fatigue is None:
+            return
+        change = fatigue.rate if takeover else -fatigue.recovery
+        self.workload = min(1.0, max(0.0, self.workload + change))

@@ -1,0 +1,241 @@
+"""The registry: decorators, `add`, lookups with close matches, and entry-point plugins from a
+real installed distribution (tests/plugin_pkg, installed into a temporary directory)."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from metaworld.env_dict import ALL_V3_ENVIRONMENTS
+
+from benchsuite.errors import BadInput, UnknownName
+from benchsuite.registry import TASKS, Registry
+
+PLUGIN_SOURCE = Path(__file__).parent / "plugin_pkg"
+PLUGIN_DIST = "benchsuite-example-plugin"
+
+
+@pytest.fixture
+def widgets() -> Registry:
+    return Registry("widget", "benchsuite.test_widgets")
+
+
+def test_decorator_add_names_get(widgets):
+    @widgets.register("gear")
+    class Gear:
+        pass
+
+    def make_spring():
+        return "spring"
+
+    decorated = widgets.register("spring")(make_spring)
+    sprocket = object()
+    widgets.add("sprocket", sprocket)
+
+    assert decorated is make_spring  # the decorator hands the object back unchanged
+    assert widgets.names() == ["gear", "spring", "sprocket"]
+    assert widgets.get("gear") is Gear
+    assert widgets.get("spring") is make_spring
+    assert widgets.get("sprocket") is sprocket
+    assert "gear" in widgets and "cog" not in widgets
+    assert list(widgets) == ["gear", "spring", "sprocket"]
+    assert widgets.origin("gear") == "benchsuite"
+
+
+def test_same_object_twice_is_fine_a_different_one_raises(widgets):
+    gear = object()
+    widgets.add("gear", gear)
+    widgets.add("gear", gear)
+    assert widgets.get("gear") is gear
+
+    with pytest.raises(ValueError, match="registered twice"):
+        widgets.add("gear", object(), origin="some-plugin")
+    with pytest.raises(ValueError, match="registered twice"):
+
+        @widgets.register("gear")
+        class OtherGear:
+            pass
+
+    assert widgets.get("gear") is gear
+
+
+def test_unknown_name_suggests_close_matches(widgets):
+    for name in ("sprocket", "spring", "gear"):
+        widgets.add(name, object())
+
+    with pytest.raises(UnknownName) as caught:
+        widgets.get("sprokcet")
+    error = caught.value
+    assert isinstance(error, BadInput) and isinstance(error, KeyError)
+    assert "did you mean" in str(error)
+    assert "'sprocket'" in str(error)
+    assert "gear" not in str(error)
+    assert error.close[0] == "sprocket"
+    assert str(error).startswith("unknown widget 'sprokcet'")  # not quoted as a KeyError
+
+
+def test_unknown_name_without_close_match_lists_known_names(widgets):
+    for name in ("sprocket", "spring", "gear"):
+        widgets.add(name, object())
+
+    with pytest.raises(BadInput) as caught:
+        widgets.get("zzzzzz")
+    message = str(caught.value)
+    assert "did you mean" not in message
+    assert "known widgets: gear, spring, sprocket" in message
+
+
+def test_unknown_name_in_an_empty_or_long_registry(widgets):
+    with pytest.raises(UnknownName, match=r"none registered"):
+        widgets.get("gear")
+
+    for i in range(20):
+        widgets.add(f"part{i:02d}", object())
+    with pytest.raises(UnknownName) as caught:
+        widgets.get("zzzzzz")
+    message = str(caught.value)
+    assert "part00" in message and "part11" in message and "part12" not in message
+    assert message.endswith(", ...")
+
+
+def test_builtin_tasks_are_the_50_metaworld_v3_tasks():
+    names = TASKS.names()
+    assert len(names) == 50
+    assert set(names) == set(ALL_V3_ENVIRONMENTS)
+    assert all(name.endswith("-v3") for name in names)
+    assert all(TASKS.origin(name) == "benchsuite" for name in names)
+    assert TASKS.get("reach-v3").name == "reach-v3"
+    with pytest.raises(UnknownName, match="did you mean 'reach-v3'"):
+        TASKS.get("rech-v3")
+
+
+# --- an entry-point plugin from a real installed distribution ---------------------------------
+
+
+def _leftovers(source: Path) -> list[Path]:
+    return [*source.glob("build"), *source.glob("**/*.egg-info"), *source.glob("dist")]
+
+
+@pytest.fixture(scope="module")
+def plugin_site(tmp_path_factory) -> Path:
+    """Installs a copy of tests/plugin_pkg into a fresh directory; returns that directory."""
+    before = _leftovers(PLUGIN_SOURCE)
+    root = tmp_path_factory.mktemp("plugin")
+    copy = root / "plugin_pkg"
+    shutil.copytree(
+        PLUGIN_SOURCE, copy, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__")
+    )
+    site = root / "site"
+    subprocess.run(
+        [
+            sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-index",
+            "--no-build-isolation", "--no-cache-dir", "--disable-pip-version-check",
+            "--target", str(site), str(copy),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )  # fmt: skip
+    assert _leftovers(PLUGIN_SOURCE) == before == []
+    assert list(site.glob("benchsuite_example_plugin-*.dist-info"))
+    return site
+
+
+def _run_with_plugin(site: Path | None, args: list[str]) -> subprocess.CompletedProcess:
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    env.pop("PYTHONPATH", None)
+    if site is not None:
+        env["PYTHONPATH"] = str(site)
+    return subprocess.run(
+        [sys.executable, *args], capture_output=True, text=True, env=env, timeout=120, check=False
+    )
+
+
+def test_plugin_install_leaves_the_source_clean(plugin_site):
+    assert _leftovers(PLUGIN_SOURCE) == []
+    assert (plugin_site / "benchsuite_example_plugin" / "__init__.py").is_file()
+
+
+def test_plugin_entries_are_listed_with_their_origin(plugin_site):
+    result = _run_with_plugin(plugin_site, ["-m", "benchsuite.cli", "list", "--json"])
+    assert result.returncode == 0, result.stderr
+    listing = json.loads(result.stdout)
+    entries = {
+        kind: {entry["name"]: entry for entry in listing[kind]}
+        for kind in ("algorithms", "humans", "tasks")
+    }
+
+    algorithm = entries["algorithms"]["example-algorithm"]
+    assert algorithm["origin"] == PLUGIN_DIST
+    assert algorithm["summary"] == "An example algorithm that always takes the human's action."
+    human = entries["humans"]["example-human"]
+    assert human["origin"] == PLUGIN_DIST
+    assert human["summary"] == "An example human who follows the task's expert at every step."
+    task = entries["tasks"]["point-reach"]
+    assert task["origin"] == PLUGIN_DIST
+    assert task["summary"] == "point-mass task, horizon 50"
+
+    # The plugin's task comes on top of the 50 built-in ones, which keep their origin.
+    assert len(entries["tasks"]) == 51
+    assert entries["tasks"]["reach-v3"]["origin"] == "benchsuite"
+
+
+def test_plugin_entries_are_not_seen_without_the_plugin():
+    result = _run_with_plugin(None, ["-m", "benchsuite.cli", "list", "--json"])
+    assert result.returncode == 0, result.stderr
+    tasks = [entry["name"] for entry in json.loads(result.stdout)["tasks"]]
+    assert "point-reach" not in tasks and len(tasks) == 50
+
+
+PLUGIN_TASK_CHECK = textwrap.dedent(
+    """
+    import json
+
+    import numpy as np
+
+    from benchsuite.evaluation import evaluate, run_episode, success_rate
+    from benchsuite.registry import TASKS
+    from benchsuite.tasks import Task
+
+    task = TASKS.get("point-reach")
+    episodes = evaluate(task.make_expert(), task, 3)
+
+    goals = task.eval_goals(5)
+    env = task.make_env(seed=3)
+    env.reset(seed=7)
+    reseeded = [env.goal.tolist()] + [env.reset()[0][2:].tolist() for _ in range(2)]
+    fresh = task.make_env(seed=7)
+    from_seed = [fresh.reset()[0][2:].tolist() for _ in range(3)]
+    obs, _ = env.reset(options={"goal": goals[1]})
+    # An expert that stops short of the goal never succeeds.
+    timid = run_episode(task.make_env(seed=0), lambda o: 0.0 * o[:2], goals[0])
+
+    print(json.dumps({
+        "is_task": isinstance(task, Task),
+        "success_rate": success_rate(episodes),
+        "steps_to_success": [e.steps_to_success for e in episodes],
+        "prefix": all(np.array_equal(a, b) for a, b in zip(task.eval_goals(3), goals)),
+        "distinct": len({tuple(g) for g in goals}) == 5,
+        "reseeded_equals_fresh": np.allclose(reseeded, from_seed),
+        "goal_option": np.allclose(obs[2:], goals[1]) and np.allclose(env.goal, goals[1]),
+        "timid_success": timid.success,
+    }))
+    """
+)
+
+
+def test_plugin_task_evaluates_outside_metaworld(plugin_site):
+    result = _run_with_plugin(plugin_site, ["-c", PLUGIN_TASK_CHECK])
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    assert report["is_task"]
+    assert report["success_rate"] == 1.0
+    assert all(1 <= steps <= 50 for steps in report["steps_to_success"])
+    assert report["prefix"] and report["distinct"]
+    assert report["reseeded_equals_fresh"]
+    assert report["goal_option"]
+    assert report["timid_success"] is False
