@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 export OMP_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
-.PHONY: install test test-fast bench lint experts
+.PHONY: install test test-fast bench perf lint experts
 
 install: $(STAMP)
 
@@ -28,6 +28,10 @@ test-fast: install
 bench: install
 	$(BIN)/benchsuite experts --tasks reach-v3 drawer-close-v3 button-press-topdown-v3 door-open-v3 \
 		pick-place-v3 --episodes 10
+
+# Training speed of PVP-TD3 against stock SB3 TD3 in one invocation; writes results/perf.json.
+perf: install
+	$(BIN)/benchsuite perf
 
 experts: install
 	$(BIN)/benchsuite experts --episodes 10

@@ -12,6 +12,8 @@ from rich.console import Console
 from rich.table import Table
 
 from benchsuite.errors import BadInput
+from benchsuite.humans import make_human
+from benchsuite.humans.inspect import AGENTS
 from benchsuite.registry import ALGORITHMS, HUMANS, TASKS
 
 console = Console()
@@ -136,6 +138,70 @@ def cmd_human_inspect(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_human_calibrate(args: argparse.Namespace) -> int:
+    from benchsuite.humans.inspect import calibrate
+
+    tasks = [TASKS.get(name) for name in (args.tasks or TASKS.names())]
+    spec = _human_spec(args)
+    make_human(spec, tasks[0], 0)  # validate before the long loop
+    rows = []
+    with console.status("calibrating") as status:
+        for task in tasks:
+            status.update(f"calibrating the human on {task.name}")
+            rows.append(calibrate(task, spec, args.steps, args.seed))
+    if args.format == "json":
+        print(json.dumps(rows, indent=2))
+        return 0
+    headers = [
+        "task",
+        "random",
+        "expert",
+        "noisy-expert 0.1",
+        "slow-expert 0.5",
+        "slow success",
+        "fit",
+    ]
+    cells = [
+        [
+            row["task"],
+            *(f"{row[a]:.2f}" for a in ("random", "expert", "noisy-expert", "slow-expert")),
+            _fmt(row["slow-expert_success"]),
+            "yes" if row["fit"] else "NO",
+        ]
+        for row in rows
+    ]
+    if args.format == "markdown":
+        print("| " + " | ".join(headers) + " |")
+        print("|" + "---|" * len(headers))
+        for line in cells:
+            print("| " + " | ".join(line) + " |")
+        return 0
+    table = Table(
+        title=f"intervention rate of the human ({_describe_spec(spec)}) over stand-in agents, "
+        f"{args.steps} steps each; fit = slow-expert < 0.10 and random > 0.80"
+    )
+    for header in headers:
+        table.add_column(header, justify="left" if header == "task" else "right")
+    for row, line in zip(rows, cells, strict=True):
+        table.add_row(*line, style=None if row["fit"] else "yellow")
+    console.print(table)
+    return 0
+
+
+def _human_spec(args: argparse.Namespace) -> dict:
+    spec = {"model": "simulated"}
+    spec.update(
+        {name: getattr(args, name) for name in HUMAN_FLAGS if getattr(args, name) is not None}
+    )
+    return spec
+
+
+def _describe_spec(spec: dict) -> str:
+    return (
+        ", ".join(f"{key}={value}" for key, value in spec.items() if key != "model") or "defaults"
+    )
+
+
 FIGURE_MEANINGS = {
     "intervention_rate": "psi: share of steps in human control",
     "human_steps": "steps in human control",
@@ -159,6 +225,37 @@ def _fmt(value) -> str:
     if isinstance(value, float):
         return f"{value:.3f}"
     return str(value)
+
+
+def cmd_perf(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from benchsuite.perf import compare
+    from benchsuite.store import write_json
+
+    task = TASKS.get(args.task)
+    result = compare(task, args.warmup, args.steps, args.rounds, args.seed, progress=console.log)
+    table = Table(
+        title=f"training speed on {task.name}, {args.steps} steps after {args.warmup}, "
+        f"{args.rounds} alternating rounds, 1 thread"
+    )
+    for column in ("learner", "env-steps/s", "rounds"):
+        table.add_column(column)
+    table.add_row(
+        f"pvp (SharedControl, default human, human share {result['pvp_human_share']:.2f})",
+        f"{result['pvp_steps_per_s']:.1f}",
+        ", ".join(f"{r:.1f}" for r in result["pvp_rounds"]),
+    )
+    table.add_row(
+        "stock SB3 TD3 (bare env)",
+        f"{result['sb3_td3_steps_per_s']:.1f}",
+        ", ".join(f"{r:.1f}" for r in result["sb3_td3_rounds"]),
+    )
+    console.print(table)
+    console.print(f"ratio pvp / sb3 td3: [bold]{result['ratio']:.2f}[/]")
+    write_json(Path(args.out), result)
+    console.print(f"written to {args.out}")
+    return 0
 
 
 def _positive_int(text: str) -> int:
@@ -189,9 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     inspect = human.add_parser("inspect", help="a human over a stand-in agent: its figures")
     inspect.add_argument("--task", required=True)
-    for name, kind in HUMAN_FLAGS.items():
-        inspect.add_argument("--" + name.replace("_", "-"), type=kind, default=None)
-    from benchsuite.humans.inspect import AGENTS
+    _add_human_flags(inspect)
 
     inspect.add_argument("--agent", choices=AGENTS, default="random")
     inspect.add_argument(
@@ -206,7 +301,31 @@ def build_parser() -> argparse.ArgumentParser:
     inspect.add_argument("--gamma", type=float, default=0.99)
     inspect.add_argument("--json", action="store_true")
     inspect.set_defaults(handler=cmd_human_inspect)
+
+    calibrate = human.add_parser(
+        "calibrate", help="intervention rates over random, expert, noisy and slow agents, per task"
+    )
+    calibrate.add_argument("--tasks", nargs="+", metavar="TASK", help="default: all tasks")
+    _add_human_flags(calibrate)
+    calibrate.add_argument("--steps", type=_positive_int, default=1000)
+    calibrate.add_argument("--seed", type=int, default=0)
+    calibrate.add_argument("--format", choices=("table", "markdown", "json"), default="table")
+    calibrate.set_defaults(handler=cmd_human_calibrate)
+
+    perf = commands.add_parser("perf", help="training speed of PVP-TD3 against stock SB3 TD3")
+    perf.add_argument("--task", default="reach-v3")
+    perf.add_argument("--warmup", type=_positive_int, default=1000)
+    perf.add_argument("--steps", type=_positive_int, default=3000)
+    perf.add_argument("--rounds", type=_positive_int, default=2)
+    perf.add_argument("--seed", type=int, default=0)
+    perf.add_argument("--out", default="results/perf.json")
+    perf.set_defaults(handler=cmd_perf)
     return parser
+
+
+def _add_human_flags(parser: argparse.ArgumentParser) -> None:
+    for name, kind in HUMAN_FLAGS.items():
+        parser.add_argument("--" + name.replace("_", "-"), type=kind, default=None)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -7,6 +7,8 @@ Every step's `info` carries the step record:
     takeover        the human is in control this step (I_t = 1)
     takeover_start  first step of a takeover
     decision        the human was free to choose this step (not held by a takeover or a delay)
+    step_in         a decision step at which the human chose to step in (its takeover starts
+                    now, or `delay` steps later: with a delay, takeover is still False here)
     novice_action   the agent's proposal (clipped to the action box)
     behavior_action what was executed
     agent_violation C(s, proposal)
@@ -40,7 +42,11 @@ class SharedControl(gym.Wrapper):
         return obs, info
 
     def step(self, action):
-        proposal = np.clip(np.asarray(action, dtype=self._low.dtype), self._low, self._high)
+        """`action` None: the human in full control (a demonstration; no proposal to judge,
+        novice_action is then the executed action)."""
+        proposal = None
+        if action is not None:
+            proposal = np.clip(np.asarray(action, dtype=self._low.dtype), self._low, self._high)
         decided = self.human.step(self._obs, proposal)
         takeover = decided.takeover
         executed = decided.action if takeover else proposal
@@ -49,13 +55,14 @@ class SharedControl(gym.Wrapper):
             "takeover": takeover,
             "takeover_start": takeover and not self._was_takeover,
             "decision": decided.decision,
+            "step_in": decided.step_in,
             "agent_violation": decided.agent_violation,
             "violation": decided.action_violation if takeover else decided.agent_violation,
         }
         self.log.append(self._t, terminated or truncated, **record)
         info.update(
             record,
-            novice_action=proposal,
+            novice_action=np.asarray(executed if proposal is None else proposal, self._low.dtype),
             behavior_action=np.asarray(executed, dtype=self._low.dtype),
             human_error=takeover and decided.action_violation,
             missed=not takeover and decided.agent_violation,

@@ -3,9 +3,10 @@
 Definitions (DESIGN.md, "The theory's quantities, exactly"), over a stretch of steps:
 - intervention_rate psi: share of steps in human control (eq. 6); takeovers: takeover starts;
 - epsilon_hat: share of human-issued (executed in control) actions that violate C (eq. 4);
-- kappa_hat: among decision steps whose proposal violates C, the share the human let through;
+- kappa_hat: among decision steps whose proposal violates C, the share the human let through,
+  i.e. did not step in on (`step_in`; with a reaction delay the takeover itself comes later);
 - kappa_joint_hat: share of all steps not in human control whose proposal violates C (eq. 5);
-- false_alarm_hat: among decision steps whose proposal is compliant, the share it took over;
+- false_alarm_hat: among decision steps whose proposal is compliant, the share it stepped in on;
 - violations_discounted S: mean over the episodes completed inside the stretch of
   sum_t gamma^t C(s_t, executed a_t), the discount restarting each episode (eq. 2);
 - bound: (kappa_joint_hat + epsilon_hat * psi) / (1 - gamma) (eq. 7); bound_holds: S <= bound.
@@ -17,7 +18,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-FLAGS = ("takeover", "takeover_start", "decision", "agent_violation", "violation")
+from benchsuite.errors import BadInput
+
+FLAGS = ("takeover", "takeover_start", "decision", "step_in", "agent_violation", "violation")
 
 
 def _share(numerator: np.ndarray, denominator: np.ndarray) -> float | None:
@@ -27,9 +30,13 @@ def _share(numerator: np.ndarray, denominator: np.ndarray) -> float | None:
 
 def compliance_figures(record: dict[str, np.ndarray], gamma: float = 0.99) -> dict:
     """Figures of one stretch of steps. `record` holds bool arrays FLAGS, plus `t` (the step's
-    index in its episode) and `episode_end` (the last step of a completed episode)."""
+    index in its episode) and `episode_end` (the last step of a completed episode). `step_in`
+    may be left out when the human has no reaction delay: it is then `takeover & decision`."""
+    if not 0.0 <= gamma < 1.0:
+        raise BadInput(f"gamma must be in [0, 1) (the bound divides by 1 - gamma), got {gamma}")
     takeover = record["takeover"].astype(bool)
     decision = record["decision"].astype(bool)
+    step_in = np.asarray(record.get("step_in", takeover & decision)).astype(bool)
     agent_violation = record["agent_violation"].astype(bool)
     violation = record["violation"].astype(bool)
     steps = len(takeover)
@@ -47,9 +54,9 @@ def compliance_figures(record: dict[str, np.ndarray], gamma: float = 0.99) -> di
         "intervention_rate": psi,
         "takeovers": int(record["takeover_start"].astype(bool).sum()),
         "epsilon_hat": epsilon_hat,
-        "kappa_hat": _share(~takeover, decision & agent_violation),
+        "kappa_hat": _share(~step_in, decision & agent_violation),
         "kappa_joint_hat": kappa_joint_hat,
-        "false_alarm_hat": _share(takeover, decision & ~agent_violation),
+        "false_alarm_hat": _share(step_in, decision & ~agent_violation),
         "violations_discounted": violations,
         "episodes": int(record["episode_end"].astype(bool).sum()),
         "gamma": gamma,
@@ -86,6 +93,10 @@ class ComplianceLog:
         self.columns["episode_end"].append(episode_end)
         for name in FLAGS:
             self.columns[name].append(flags[name])
+
+    def mark_episode_end(self) -> None:
+        """The last step ended its episode (an episode cut short by the learner)."""
+        self.columns["episode_end"][-1] = True
 
     def __len__(self) -> int:
         return len(self.columns["t"])

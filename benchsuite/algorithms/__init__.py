@@ -1,1 +1,35 @@
-"""Built-in algorithm plugins register here (`ALGORITHMS.register`)."""
+"""Built-in algorithm plugins (`ALGORITHMS` registry): each module registers its classes.
+
+An algorithm entry of a suite is a mapping whose `algo` names the registered class; the
+class's `Config` (a pydantic model, extra keys are errors) validates the rest.
+"""
+
+from pydantic import ValidationError
+
+from benchsuite.algorithms import imitation, pvp, references
+from benchsuite.algorithms.base import Algorithm
+from benchsuite.errors import BadInput, from_validation_error
+from benchsuite.registry import ALGORITHMS
+
+
+def algorithm_class(spec: dict, where: str = "algorithm") -> type[Algorithm]:
+    if "algo" not in spec:
+        raise BadInput(f"{where}: missing key 'algo' (the registered algorithm's name)")
+    return ALGORITHMS.get(spec["algo"])
+
+
+def validate_algorithm(spec: dict, where: str = "algorithm"):
+    """The validated config of `spec` ({"algo": "pvp_reweight", "ratio": {...}, ...})."""
+    cls = algorithm_class(spec, where)
+    try:
+        return cls.Config.model_validate(spec)
+    except ValidationError as error:
+        raise from_validation_error(error, where) from None
+
+
+def make_algorithm(spec: dict, observation_space, action_space, seed: int, where="algorithm"):
+    config = validate_algorithm(spec, where)
+    return algorithm_class(spec, where)(config, observation_space, action_space, seed)
+
+
+__all__ = ["imitation", "make_algorithm", "pvp", "references", "validate_algorithm"]

@@ -65,3 +65,21 @@ def inspect_human(
         "mistakes": human.mistakes,
         "unrealised_mistakes": human.unrealised_mistakes,
     }
+
+
+CALIBRATION_AGENTS = {"random": None, "expert": None, "noisy-expert": 0.1, "slow-expert": 0.5}
+SLOW_EXPERT_MAX = 0.10
+RANDOM_MIN = 0.80
+
+
+def calibrate(task: Task, human_spec: dict, steps: int = 1000, seed: int = 0) -> dict:
+    """The human's intervention rate over each stand-in agent on `task`, and whether the rule
+    judges intention rather than style: it steps in on under 10% of a slow expert's steps
+    (same intention, half the speed) and on over 80% of a random agent's."""
+    row: dict = {"task": task.name}
+    for agent, scale in CALIBRATION_AGENTS.items():
+        report = inspect_human(task, human_spec, agent, scale, steps, seed)
+        row[agent] = report["intervention_rate"]
+        row[f"{agent}_success"] = report["success_rate"]
+    row["fit"] = row["slow-expert"] < SLOW_EXPERT_MAX and row["random"] > RANDOM_MIN
+    return row

@@ -54,7 +54,7 @@ class SimulatedHumanConfig(BaseModel):
     false_alarm: float = Field(
         0.0, ge=0.0, le=1.0, description="probability of stepping in on a fine one"
     )
-    rule: Literal["direction", "gap_linf", "gap_l2"] = "direction"
+    rule: Literal["direction", "pace_gap", "gap_linf", "gap_l2"] = "direction"
     threshold: float | None = Field(None, description="the rule's threshold; None: its default")
     mistake: Literal["uniform", "noise", "noop"] = "uniform"
     mistake_scale: float = Field(0.5, gt=0.0, description="std of the `noise` mistake")
@@ -86,6 +86,7 @@ class HumanStep:
 
     takeover: bool  # the human's action is executed this step
     decision: bool  # the human was free to choose this step (not held by a takeover or a delay)
+    step_in: bool  # a decision to step in: the takeover starts now, or after the delay
     action: np.ndarray | None  # the issued action when in control
     agent_violation: bool  # C(s, proposal)
     action_violation: bool  # C(s, issued action); False when not in control
@@ -125,40 +126,46 @@ class SimulatedHuman:
     def kappa_now(self) -> float:
         return self._fatigued(self.config.kappa, "kappa_gain")
 
-    def step(self, obs: np.ndarray, proposal: np.ndarray) -> HumanStep:
+    def step(self, obs: np.ndarray, proposal: np.ndarray | None) -> HumanStep:
+        """Judges the agent's proposal and decides; `proposal` None puts the human in full
+        control (a demonstration): it acts, with its epsilon, and no decision is made."""
         expert = self.expert(obs)
+        if proposal is None:
+            action = self._issue(expert)
+            self._update_workload(True)
+            return HumanStep(True, False, False, action, False, self.rule.violates(action, expert))
         agent_violation = self.rule.violates(proposal, expert)
-        takeover, decision = self._gate(agent_violation)
+        takeover, decision, step_in = self._gate(agent_violation)
         action, action_violation = None, False
         if takeover:
             action = self._issue(expert)
             action_violation = self.rule.violates(action, expert)
         self._update_workload(takeover)
-        return HumanStep(takeover, decision, action, agent_violation, action_violation)
+        return HumanStep(takeover, decision, step_in, action, agent_violation, action_violation)
 
-    def _gate(self, agent_violation: bool) -> tuple[bool, bool]:
-        """(takeover, decision) for this step, advancing the takeover state."""
+    def _gate(self, agent_violation: bool) -> tuple[bool, bool, bool]:
+        """(takeover, decision, step_in) for this step, advancing the takeover state."""
         cfg = self.config
         if self._in_control and self._holds_control():
             self._control_left -= 1
             self._compliant_streak = 0 if agent_violation else self._compliant_streak + 1
-            return True, False
+            return True, False, False
         self._in_control = False
         if self._pending is not None:
             self._pending -= 1
             if self._pending > 0:
-                return False, False
+                return False, False, False
             self._pending = None
             self._start_takeover(agent_violation)
-            return True, False
+            return True, False, False
         step_in = self.rng.random() < (1.0 - self.kappa_now if agent_violation else cfg.false_alarm)
         if not step_in:
-            return False, True
+            return False, True, False
         if cfg.delay > 0:
             self._pending = cfg.delay
-            return False, True
+            return False, True, True
         self._start_takeover(agent_violation)
-        return True, True
+        return True, True, True
 
     def _holds_control(self) -> bool:
         if self._control_left > 0:

@@ -1,0 +1,79 @@
+"""The shared layer of the algorithm plugins.
+
+An algorithm is a registered class with a pydantic `Config` (extra keys are errors). It is
+built from its config, the task's spaces and a seed, trains by driving a `Session` (the run's
+env, budget, evaluation and logs) and acts deterministically for evaluation:
+
+    algo = ALGORITHMS.get(spec["algo"])(config, observation_space, action_space, seed)
+    algo.learn(session)
+    action = algo.act(obs)
+"""
+
+from abc import ABC, abstractmethod
+from pathlib import Path
+from typing import ClassVar
+
+import gymnasium as gym
+import numpy as np
+import torch
+from pydantic import BaseModel, ConfigDict
+
+
+class AlgorithmConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    algo: str
+
+
+class Algorithm(ABC):
+    Config: ClassVar[type[AlgorithmConfig]]
+    uses_human: ClassVar[bool] = True
+    """False for references that never see a human (td3, expert): their runs ignore humans."""
+
+    def __init__(
+        self,
+        config: AlgorithmConfig,
+        observation_space: gym.spaces.Box,
+        action_space: gym.spaces.Box,
+        seed: int,
+    ):
+        self.config = config
+        self.observation_space = observation_space
+        self.action_space = action_space
+        self.seed = seed
+
+    def bind(self, task) -> None:
+        """Called once with the run's task before the first evaluation (the expert needs it)."""
+
+    @abstractmethod
+    def learn(self, session) -> None:
+        """Trains until the session's budget is spent (`session.running` turns False)."""
+
+    @abstractmethod
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """The deterministic policy's action in the action box."""
+
+    def curve_extras(self) -> dict:
+        """Figures added to each point of the run's curve (for example the ratio in force)."""
+        return {}
+
+    def policy_state(self) -> dict:
+        """What `save` writes: the tensors (state dicts) the deterministic policy needs."""
+        return {}
+
+    def load_policy_state(self, state: dict) -> None:
+        """Restores what `policy_state` returned."""
+
+    def save(self, path: Path) -> Path:
+        """Writes the final policy to `path` with the suffix .pt; returns the file written."""
+        file = Path(path).with_suffix(".pt")
+        torch.save(self.policy_state(), file)
+        return file
+
+    def load(self, path: Path) -> None:
+        self.load_policy_state(torch.load(Path(path).with_suffix(".pt"), weights_only=True))
+
+    @classmethod
+    def describe(cls) -> str:
+        doc = (cls.__doc__ or "").strip()
+        return doc.splitlines()[0] if doc else cls.__name__

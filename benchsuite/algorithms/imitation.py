@@ -1,0 +1,207 @@
+"""Imitation learners from human data: behaviour cloning (`bc`), HG-DAgger (`hg_dagger`) and
+Sirius-style weighted BC (`sirius`). They share one MLP policy trained by weighted regression
+on (state, action) rows; they differ in which rows they gather and how each row weighs.
+
+- bc: the simulated human in full control (with its epsilon) for `demo_steps` steps; its
+  human budget is those steps, so a suite compares it with the intervention methods at equal
+  human effort. It refits after each `eval_every` chunk, so its curve shows success against
+  human steps.
+- hg_dagger (Kelly et al., 2019): optional BC warm start on `initial_demo_steps`; then the
+  novice acts and the human gates it through SharedControl; only the human-controlled
+  (state, human action) pairs are aggregated, and the novice is refit on the aggregate every
+  `refit_every` env steps. Robot-controlled steps are never trained on.
+- sirius (Liu et al., RSS 2023): the same data stream as hg_dagger, but every row is kept,
+  labelled demo, intervention, pre-intervention (the `pre_window` agent steps before a takeover
+  start in the same episode) or rollout, and weighted so that each class takes its target share
+  of the loss mass: weight = target share / observed share, uniform sampling. Targets (the
+  paper's): intervention 0.5, pre-intervention 0.002, demos their natural share, rollouts the rest.
+"""
+
+from typing import Literal
+
+import numpy as np
+import torch
+from pydantic import Field
+
+from benchsuite.algorithms.base import Algorithm, AlgorithmConfig
+from benchsuite.algorithms.networks import mlp_policy
+from benchsuite.registry import ALGORITHMS
+
+DEMO, INTERVENTION, PRE_INTERVENTION, ROLLOUT = range(4)
+
+
+class ImitationConfig(AlgorithmConfig):
+    hidden: list[int] = Field(default_factory=lambda: [256, 256], description="MLP widths")
+    learning_rate: float = Field(1e-3, gt=0.0)
+    batch_size: int = Field(256, ge=1)
+    updates_per_fit: int = Field(1000, ge=1, description="gradient steps per refit")
+
+
+class BCConfig(ImitationConfig):
+    algo: Literal["bc"] = "bc"
+    demo_steps: int = Field(2000, ge=1, description="human budget: demonstration steps")
+    demo_until_success: bool = Field(
+        True, description="a demonstration ends once it solved the task (more goals per budget)"
+    )
+
+
+class HGDAggerConfig(ImitationConfig):
+    algo: Literal["hg_dagger"] = "hg_dagger"
+    initial_demo_steps: int = Field(0, ge=0, description="BC warm start (human steps)")
+    demo_until_success: bool = Field(True, description="as bc's, for the warm start")
+    refit_every: int = Field(500, ge=1, description="env steps between refits")
+
+
+class SiriusConfig(HGDAggerConfig):
+    algo: Literal["sirius"] = "sirius"
+    intervention_share: float = Field(0.5, gt=0.0, lt=1.0)
+    pre_intervention_share: float = Field(0.002, ge=0.0, lt=1.0)
+    pre_window: int = Field(15, ge=0, description="agent steps before a takeover start")
+
+
+class Dataset:
+    """Rows of (obs, action, label), in the order of the env steps that made them."""
+
+    def __init__(self):
+        self.obs: list[np.ndarray] = []
+        self.actions: list[np.ndarray] = []
+        self.labels: list[int] = []
+
+    def add(self, obs, action, label: int) -> None:
+        self.obs.append(np.asarray(obs, dtype=np.float32))
+        self.actions.append(np.asarray(action, dtype=np.float32))
+        self.labels.append(label)
+
+    def mark_pre_intervention(self, window: int, episode_rows: int) -> None:
+        """Relabels the agent rows among the last `window` rows of this episode."""
+        for i in range(max(0, len(self.labels) - min(window, episode_rows)), len(self.labels)):
+            if self.labels[i] == ROLLOUT:
+                self.labels[i] = PRE_INTERVENTION
+
+    def __len__(self) -> int:
+        return len(self.labels)
+
+
+class ImitationLearner(Algorithm):
+    """An MLP policy fit by weighted regression onto the actions of a Dataset."""
+
+    def __init__(self, config: ImitationConfig, observation_space, action_space, seed: int):
+        super().__init__(config, observation_space, action_space, seed)
+        torch.manual_seed(seed)
+        self.generator = torch.Generator().manual_seed(seed)
+        obs_dim, act_dim = observation_space.shape[0], action_space.shape[0]
+        self.policy = mlp_policy(obs_dim, act_dim, config.hidden)
+        self.optimizer = torch.optim.Adam(self.policy.parameters(), lr=config.learning_rate)
+        self.data = Dataset()
+        self.fits = 0
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return self.policy(torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0))[0].numpy()
+
+    def row_weights(self, labels: np.ndarray) -> np.ndarray:
+        """Per-row loss weight; rows of weight 0 are left out."""
+        return np.isin(labels, (DEMO, INTERVENTION)).astype(np.float32)
+
+    def fit(self, session) -> None:
+        labels = np.asarray(self.data.labels)
+        weights = self.row_weights(labels)
+        rows = np.flatnonzero(weights > 0)
+        if len(rows) == 0:
+            return
+        obs = torch.from_numpy(np.stack(self.data.obs)[rows])
+        actions = torch.from_numpy(np.stack(self.data.actions)[rows])
+        row_weights = torch.from_numpy(weights[rows])
+        total = 0.0
+        for _ in range(self.config.updates_per_fit):
+            index = torch.randint(0, len(rows), (self.config.batch_size,), generator=self.generator)
+            error = ((self.policy(obs[index]) - actions[index]) ** 2).mean(dim=1)
+            loss = (row_weights[index] * error).mean()
+            self.optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            self.optimizer.step()
+            total += float(loss.detach())
+        self.fits += 1
+        session.log(bc_loss=total / self.config.updates_per_fit, rows=float(len(rows)))
+
+    def collect_demonstrations(self, session, steps: int, refit_every: int | None) -> None:
+        """The human in full control for `steps` steps, refitting every `refit_every` rows."""
+        for done in range(1, steps + 1):
+            if not session.running:
+                break
+            step = session.step(None)
+            self.data.add(step.obs, step.info["behavior_action"], DEMO)
+            if self.config.demo_until_success and step.info["is_success"]:
+                session.end_episode()
+            if refit_every and done % refit_every == 0:
+                self.fit(session)
+        if len(self.data):
+            self.fit(session)
+
+    def policy_state(self) -> dict:
+        return {"policy": self.policy.state_dict()}
+
+    def load_policy_state(self, state: dict) -> None:
+        self.policy.load_state_dict(state["policy"])
+
+
+@ALGORITHMS.register("bc")
+class BehaviourCloning(ImitationLearner):
+    """Behaviour cloning on demonstrations of the simulated human in full control."""
+
+    Config = BCConfig
+
+    def learn(self, session) -> None:
+        self.collect_demonstrations(session, self.config.demo_steps, session.budget.eval_every)
+
+
+@ALGORITHMS.register("hg_dagger")
+class HGDAgger(ImitationLearner):
+    """HG-DAgger: the human gates the novice; BC on the aggregated human-controlled steps."""
+
+    Config = HGDAggerConfig
+
+    def learn(self, session) -> None:
+        cfg = self.config
+        if cfg.initial_demo_steps:
+            self.collect_demonstrations(session, cfg.initial_demo_steps, None)
+        since_fit = 0
+        episode_rows = 0
+        while session.running:
+            step = session.step(self.act(session.obs))
+            info = step.info
+            if info["takeover_start"]:
+                self.on_takeover_start(episode_rows)
+            self.data.add(
+                step.obs, info["behavior_action"], INTERVENTION if info["takeover"] else ROLLOUT
+            )
+            episode_rows = 0 if step.terminated or step.truncated else episode_rows + 1
+            since_fit += 1
+            if since_fit >= cfg.refit_every:
+                self.fit(session)
+                since_fit = 0
+
+    def on_takeover_start(self, episode_rows: int) -> None:
+        """HG-DAgger keeps no robot steps: nothing to relabel."""
+
+
+@ALGORITHMS.register("sirius")
+class Sirius(HGDAgger):
+    """Sirius-style weighted BC on demos, interventions, pre-interventions and rollouts."""
+
+    Config = SiriusConfig
+
+    def on_takeover_start(self, episode_rows: int) -> None:
+        self.data.mark_pre_intervention(self.config.pre_window, episode_rows)
+
+    def row_weights(self, labels: np.ndarray) -> np.ndarray:
+        cfg = self.config
+        observed = np.bincount(labels, minlength=4) / len(labels)
+        target = np.zeros(4)
+        target[DEMO] = observed[DEMO]
+        target[INTERVENTION] = cfg.intervention_share if observed[INTERVENTION] else 0.0
+        target[PRE_INTERVENTION] = cfg.pre_intervention_share if observed[PRE_INTERVENTION] else 0.0
+        target[ROLLOUT] = max(0.0, 1.0 - target.sum()) if observed[ROLLOUT] else 0.0
+        target /= target.sum()
+        class_weight = np.divide(target, observed, out=np.zeros(4), where=observed > 0)
+        return class_weight[labels].astype(np.float32)

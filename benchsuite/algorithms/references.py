@@ -1,0 +1,119 @@
+"""Reference points that see no human: the scripted expert alone (an upper bound) and stock
+SB3 TD3 on the task's reward (the traditional RL baseline)."""
+
+from pathlib import Path
+from typing import Literal
+
+import gymnasium as gym
+import numpy as np
+from pydantic import Field
+from stable_baselines3 import TD3
+from stable_baselines3.common.noise import NormalActionNoise
+
+from benchsuite.algorithms.base import Algorithm, AlgorithmConfig
+from benchsuite.registry import ALGORITHMS
+
+
+class ExpertConfig(AlgorithmConfig):
+    algo: Literal["expert"] = "expert"
+
+
+@ALGORITHMS.register("expert")
+class ExpertReference(Algorithm):
+    """The task's scripted expert alone, no learning: the upper bound of imitation."""
+
+    Config = ExpertConfig
+    uses_human = False
+
+    def __init__(self, config, observation_space, action_space, seed):
+        super().__init__(config, observation_space, action_space, seed)
+        self.expert = None  # bound to the session's task
+
+    def bind(self, task) -> None:
+        self.expert = task.make_expert()
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self.expert(obs)
+
+    def learn(self, session) -> None:
+        while session.running:  # the expert's own episodes make the curve's x-axis comparable
+            session.step(self.act(session.obs))
+
+
+class TD3Config(AlgorithmConfig):
+    algo: Literal["td3"] = "td3"
+    hidden: list[int] = Field(default_factory=lambda: [256, 256])
+    learning_rate: float = Field(1e-3, gt=0.0)
+    batch_size: int = Field(128, ge=2)
+    gamma: float = Field(0.99, ge=0.0, lt=1.0)
+    tau: float = Field(0.005, gt=0.0, le=1.0)
+    buffer_size: int = Field(50_000, ge=1)
+    learning_starts: int = Field(100, ge=0)
+    action_noise: float = Field(0.1, ge=0.0, description="std of the Gaussian exploration noise")
+
+
+class _Spaces(gym.Env):
+    """An env with the task's spaces only: SB3 builds its model from one before training."""
+
+    def __init__(self, observation_space, action_space):
+        self.observation_space, self.action_space = observation_space, action_space
+
+
+class SessionEnv(gym.Env):
+    """The session as a Gymnasium env, for learners that drive their own loop (stock SB3):
+    their steps are the session's, so the budget, evaluation and logs stay the session's."""
+
+    def __init__(self, session):
+        self.session = session
+        self.observation_space = session.env.observation_space
+        self.action_space = session.env.action_space
+
+    def reset(self, *, seed=None, options=None):
+        return self.session.obs, {}
+
+    def step(self, action):
+        t = self.session.step(action)
+        return t.next_obs, t.reward, t.terminated, t.truncated, t.info
+
+
+@ALGORITHMS.register("td3")
+class TD3Reference(Algorithm):
+    """Stock SB3 TD3 on the task's reward, no human: the traditional RL baseline."""
+
+    Config = TD3Config
+    uses_human = False
+
+    def __init__(self, config: TD3Config, observation_space, action_space, seed: int):
+        super().__init__(config, observation_space, action_space, seed)
+        cfg = config
+        act_dim = action_space.shape[0]
+        self.model = TD3(
+            "MlpPolicy",
+            _Spaces(observation_space, action_space),
+            learning_rate=cfg.learning_rate,
+            buffer_size=cfg.buffer_size,
+            learning_starts=cfg.learning_starts,
+            batch_size=cfg.batch_size,
+            tau=cfg.tau,
+            gamma=cfg.gamma,
+            action_noise=NormalActionNoise(np.zeros(act_dim), cfg.action_noise * np.ones(act_dim)),
+            policy_kwargs={"net_arch": list(cfg.hidden)},
+            seed=seed,
+            device="cpu",
+        )
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        action, _ = self.model.predict(obs, deterministic=True)
+        return action
+
+    def learn(self, session) -> None:
+        self.model.set_env(SessionEnv(session))
+        self.model.learn(session.budget.env_steps)
+
+    def save(self, path: Path) -> Path:
+        file = Path(path).with_suffix(".zip")
+        self.model.save(file)
+        return file
+
+    def load(self, path: Path) -> None:
+        self.model = TD3.load(Path(path).with_suffix(".zip"), device="cpu")

@@ -1,0 +1,196 @@
+"""One training run: the task's env (inside SharedControl when the algorithm uses a human),
+the budget, periodic evaluation of the agent alone on the fixed goals, and the run's logs.
+
+Algorithms drive the session; the session never calls into the algorithm except its policy
+(for evaluation) and `curve_extras` (figures for the curve):
+
+    session = Session(task, human, budget, seed, algorithm)
+    algorithm.learn(session)        # loops `while session.running: session.step(action)`
+    result = session.result()
+"""
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from benchsuite.algorithms import algorithm_class, make_algorithm
+from benchsuite.control import SharedControl
+from benchsuite.evaluation import evaluate, mean_return, success_rate
+from benchsuite.humans import make_human
+from benchsuite.tasks import Task
+
+
+class TrainingDiverged(RuntimeError):
+    """A loss became NaN or infinite: the run is saved as failed, the suite goes on."""
+
+
+@dataclass(frozen=True)
+class Budget:
+    env_steps: int = 10_000
+    eval_every: int = 2_000
+    eval_episodes: int = 10
+    horizon: int | None = None  # None: the task's default (500 on Meta-World)
+
+
+@dataclass(frozen=True)
+class Transition:
+    obs: np.ndarray
+    next_obs: np.ndarray  # the true next observation, also at an episode's end
+    reward: float
+    terminated: bool
+    truncated: bool
+    info: dict
+
+
+@dataclass
+class RunResult:
+    curve: list[dict]
+    train_log: list[dict]
+    compliance: dict | None  # figures of the whole run (None without a human)
+    env_steps: int
+    wall_s: float
+    train_s: float  # wall time less evaluation
+    episodes: list[dict] = field(default_factory=list)
+
+
+class Session:
+    def __init__(self, task: Task, human, budget: Budget, seed: int, algorithm):
+        self.task = task
+        self.budget = budget
+        self.algorithm = algorithm
+        self.seed = seed
+        env = task.make_env(seed, budget.horizon)
+        self.env = SharedControl(env, human) if human is not None else env
+        self.human = human
+        self.env_steps = 0
+        self.curve: list[dict] = []
+        self.train_log: list[dict] = []
+        self.episodes: list[dict] = []
+        self._episode_return, self._episode_steps = 0.0, 0
+        self._started = time.perf_counter()
+        self._eval_s = 0.0
+        self._last_point = (0, 0)  # (env steps, human steps) at the previous curve point
+        self.obs, _ = self.env.reset(seed=seed)
+        self.env.action_space.seed(seed)
+        algorithm.bind(task)
+
+    @property
+    def running(self) -> bool:
+        return self.env_steps < self.budget.env_steps
+
+    @property
+    def human_steps(self) -> int:
+        return sum(self.env.log.columns["takeover"]) if self.human is not None else 0
+
+    def step(self, action: np.ndarray | None) -> Transition:
+        """One env step with the agent's proposal (None: the human in full control, for
+        demonstrations). Resets at an episode's end. The policy is evaluated when a step
+        begins on an `eval_every` boundary, so that it has learned from the step before."""
+        if self.env_steps % self.budget.eval_every == 0:
+            self._evaluate()
+        obs = self.obs
+        next_obs, reward, terminated, truncated, info = self.env.step(action)
+        self.env_steps += 1
+        self._episode_steps += 1
+        self._episode_return += float(reward)
+        if terminated or truncated:
+            self._finish_episode(bool(info.get("is_success", False)))
+        else:
+            self.obs = next_obs
+        return Transition(obs, next_obs, float(reward), terminated, truncated, info)
+
+    def end_episode(self) -> None:
+        """Ends the current episode early (a demonstration that has done its job)."""
+        if self._episode_steps == 0:
+            return
+        if self.human is not None:
+            self.env.log.mark_episode_end()
+        self._finish_episode(success=True)
+
+    def _finish_episode(self, success: bool) -> None:
+        self.episodes.append(
+            {"env_steps": self.env_steps, "return": self._episode_return, "success": success}
+        )
+        self._episode_return, self._episode_steps = 0.0, 0
+        self.obs, _ = self.env.reset()
+
+    def log(self, **values: float | None) -> None:
+        """A row of the training log (train.csv); a NaN or infinite value stops the run
+        (None: no figure in this interval)."""
+        bad = [
+            key for key, value in values.items() if value is not None and not math.isfinite(value)
+        ]
+        if bad:
+            raise TrainingDiverged(f"non-finite {', '.join(bad)} at env step {self.env_steps}")
+        self.train_log.append({"env_steps": self.env_steps, **values})
+
+    def _evaluate(self) -> None:
+        if self.curve and self.curve[-1]["env_steps"] == self.env_steps:
+            return
+        start = time.perf_counter()
+        with torch.no_grad():
+            results = evaluate(
+                self.algorithm.act, self.task, self.budget.eval_episodes, self.budget.horizon
+            )
+        self._eval_s += time.perf_counter() - start
+        human_steps = self.human_steps
+        train_s = time.perf_counter() - self._started - self._eval_s
+        steps_since, human_since = (
+            self.env_steps - self._last_point[0],
+            human_steps - self._last_point[1],
+        )
+        self.curve.append(
+            {
+                "env_steps": self.env_steps,
+                "success": success_rate(results),
+                "return": mean_return(results),
+                "human_steps": human_steps if self.human is not None else None,
+                "intervention_rate": (human_since / steps_since if steps_since else None)
+                if self.human is not None
+                else None,
+                "train_s": train_s,
+                **self.algorithm.curve_extras(),
+            }
+        )
+        self._last_point = (self.env_steps, human_steps)
+
+    def result(self, gamma: float = 0.99) -> RunResult:
+        """The run's figures; evaluates the final policy first."""
+        self._evaluate()
+        wall = time.perf_counter() - self._started
+        compliance = self.env.log.figures(gamma=gamma) if self.human is not None else None
+        return RunResult(
+            curve=self.curve,
+            train_log=self.train_log,
+            compliance=compliance,
+            env_steps=self.env_steps,
+            wall_s=wall,
+            train_s=wall - self._eval_s,
+            episodes=self.episodes,
+        )
+
+
+def train(
+    task: Task,
+    algorithm_spec: dict,
+    human_spec: dict | None,
+    budget: Budget,
+    seed: int,
+    gamma: float = 0.99,
+):
+    """Trains one algorithm with one human on one task and seed: (algorithm, RunResult).
+    Seeds torch, numpy's global generator and the env; one torch thread."""
+    torch.set_num_threads(1)
+    torch.manual_seed(seed)
+    np.random.seed(seed)
+    env = task.make_env(seed, budget.horizon)
+    algorithm = make_algorithm(algorithm_spec, env.observation_space, env.action_space, seed)
+    env.close()
+    uses_human = algorithm_class(algorithm_spec).uses_human
+    human = make_human(human_spec or {}, task, seed) if uses_human else None
+    session = Session(task, human, budget, seed, algorithm)
+    algorithm.learn(session)
+    return algorithm, session.result(gamma)
