@@ -227,6 +227,76 @@ def _fmt(value) -> str:
     return str(value)
 
 
+def _mapping(text: str, flag: str) -> dict:
+    """A YAML/JSON mapping given on the command line, e.g. '{algo: pvp_reweight}'."""
+    import yaml
+
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise BadInput(f"{flag}: not a YAML mapping ({error.problem})") from None
+    if not isinstance(value, dict):
+        raise BadInput(f"{flag}: expected a mapping like '{{algo: pvp}}', got {text!r}")
+    return value
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from benchsuite.algorithms import validate_algorithm
+    from benchsuite.training import Budget, train
+
+    task = TASKS.get(args.task)
+    algorithm = _mapping(args.algorithm, "--algorithm")
+    human = _mapping(args.human, "--human") if args.human else {}
+    validate_algorithm(algorithm, "--algorithm")
+    make_human(human, task, args.seed)  # validates before training
+    budget = Budget(
+        args.env_steps, args.eval_every, args.eval_episodes, args.horizon, args.end_on_success
+    )
+    with console.status(f"training {algorithm['algo']} on {task.name}, seed {args.seed}"):
+        model, result = train(task, algorithm, human, budget, args.seed)
+    if args.save:
+        from pathlib import Path
+
+        console.print(f"policy saved to {model.save(Path(args.save))}")
+    report = {
+        "task": task.name,
+        "algorithm": algorithm,
+        "human": human,
+        "seed": args.seed,
+        "env_steps": result.env_steps,
+        "wall_s": result.wall_s,
+        "train_s": result.train_s,
+        "curve": result.curve,
+        "compliance": result.compliance,
+    }
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    table = Table(
+        title=f"{algorithm['algo']} on {task.name}, seed {args.seed}: evaluation curve "
+        f"({args.eval_episodes} fixed goals, agent alone)"
+    )
+    columns = [key for key in result.curve[0] if key != "train_s"]
+    for column in columns:
+        table.add_column(column, justify="right")
+    for point in result.curve:
+        table.add_row(*(_fmt(point[key]) for key in columns))
+    console.print(table)
+    if result.compliance:
+        console.print(
+            ", ".join(
+                f"{key} {_fmt(result.compliance[key])}"
+                for key in FIGURE_MEANINGS
+                if key in result.compliance
+            )
+        )
+    console.print(
+        f"{result.env_steps} env steps in {result.wall_s:.0f} s "
+        f"({result.env_steps / result.train_s:.0f} env-steps/s of training)"
+    )
+    return 0
+
+
 def cmd_perf(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -311,6 +381,22 @@ def build_parser() -> argparse.ArgumentParser:
     calibrate.add_argument("--seed", type=int, default=0)
     calibrate.add_argument("--format", choices=("table", "markdown", "json"), default="table")
     calibrate.set_defaults(handler=cmd_human_calibrate)
+
+    training = commands.add_parser("train", help="train one algorithm on one task and seed")
+    training.add_argument("--task", required=True)
+    training.add_argument("--algorithm", required=True, help="a mapping, e.g. '{algo: pvp}'")
+    training.add_argument("--human", help="a mapping, e.g. '{epsilon: 0.05, kappa: 0.1}'")
+    training.add_argument("--env-steps", type=_positive_int, default=10_000)
+    training.add_argument("--eval-every", type=_positive_int, default=2_000)
+    training.add_argument("--eval-episodes", type=_positive_int, default=10)
+    training.add_argument("--horizon", type=_positive_int, default=None)
+    training.add_argument(
+        "--end-on-success", action="store_true", help="training episodes end at their first success"
+    )
+    training.add_argument("--seed", type=int, default=0)
+    training.add_argument("--save", help="write the final policy to this path")
+    training.add_argument("--json", action="store_true")
+    training.set_defaults(handler=cmd_train)
 
     perf = commands.add_parser("perf", help="training speed of PVP-TD3 against stock SB3 TD3")
     perf.add_argument("--task", default="reach-v3")

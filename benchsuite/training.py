@@ -13,6 +13,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import gymnasium as gym
 import numpy as np
 import torch
 
@@ -33,6 +34,7 @@ class Budget:
     eval_every: int = 2_000
     eval_episodes: int = 10
     horizon: int | None = None  # None: the task's default (500 on Meta-World)
+    end_on_success: bool = False  # training episodes end at their first success
 
 
 @dataclass(frozen=True)
@@ -56,6 +58,16 @@ class RunResult:
     episodes: list[dict] = field(default_factory=list)
 
 
+class EndOnSuccess(gym.Wrapper):
+    """Ends a training episode at its first success (terminated), as Meta-World's own
+    `terminate_on_success` does: more episodes, so more goals, per env step. Evaluation
+    always runs the full horizon."""
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward, terminated or bool(info["is_success"]), truncated, info
+
+
 class Session:
     def __init__(self, task: Task, human, budget: Budget, seed: int, algorithm):
         self.task = task
@@ -63,6 +75,8 @@ class Session:
         self.algorithm = algorithm
         self.seed = seed
         env = task.make_env(seed, budget.horizon)
+        if budget.end_on_success:
+            env = EndOnSuccess(env)
         self.env = SharedControl(env, human) if human is not None else env
         self.human = human
         self.env_steps = 0

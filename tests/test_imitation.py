@@ -267,7 +267,8 @@ def test_sirius_run_labels_the_pre_intervention_rows(reach):
     crossings = [t for t in np.flatnonzero(start) if t > 15 and end[t - 1]]
     assert any(labels[t - 1] == ROLLOUT for t in crossings)
     # Sirius keeps every row: each refit used the whole dataset
-    assert fits == [15, 65, 115]  # after the demos, then every refit_every env steps
+    # after the demos, every refit_every env steps, and once more on the last rows
+    assert fits == [15, 65, 115, 150]
     assert [row["rows"] for row in session.train_log] == [float(n) for n in fits]
 
 

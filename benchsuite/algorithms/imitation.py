@@ -180,6 +180,8 @@ class HGDAgger(ImitationLearner):
             if since_fit >= cfg.refit_every:
                 self.fit(session)
                 since_fit = 0
+        if since_fit:  # the final policy learns from every step collected
+            self.fit(session)
 
     def on_takeover_start(self, episode_rows: int) -> None:
         """HG-DAgger keeps no robot steps: nothing to relabel."""

@@ -55,6 +55,9 @@ class PVPConfig(AlgorithmConfig):
     proxy_coef: float = Field(1.0, ge=0.0, description="weight of the proxy-value loss")
     q_bound: float = Field(1.0, gt=0.0, description="proxy targets: +q_bound human, -q_bound agent")
     gradient_steps: int = Field(1, ge=1, description="updates per env step")
+    action_reg: float = Field(
+        1e-3, ge=0.0, description="penalty on the actor's pre-tanh output (0: the reference)"
+    )
     log_every: int = Field(100, ge=1, description="updates per row of the training log")
 
 
@@ -189,7 +192,9 @@ class PVP(Algorithm):
         self.critic_optimizer.step()
         self.updates += 1
         if self.updates % cfg.policy_delay == 0:
-            actor_loss = -self.critic.q1(batch["obs"], self.actor(batch["obs"])).mean()
+            pre_tanh = self.actor[:-1](batch["obs"])
+            actor_loss = -self.critic.q1(batch["obs"], torch.tanh(pre_tanh)).mean()
+            actor_loss = actor_loss + cfg.action_reg * (pre_tanh**2).mean()
             self.actor_optimizer.zero_grad(set_to_none=True)
             actor_loss.backward()
             self.actor_optimizer.step()

@@ -27,46 +27,16 @@ class DirectionRule:
 
     threshold: float = 0.8
     tolerance: float = 0.3
-    min_progress: float = 0.0
     gripper_deadband: float = 0.5
 
     def violates(self, action: np.ndarray, expert: np.ndarray) -> bool:
         a, e = action[:3], expert[:3]
         gap = float(np.linalg.norm(a - e))
         if gap > self.tolerance:
-            speed2 = float(e @ e)
-            norms = float(np.linalg.norm(a)) * speed2**0.5
+            norms = float(np.linalg.norm(a) * np.linalg.norm(e))
             cosine = float(a @ e) / norms if norms > 0.0 else 0.0
             if cosine < self.threshold:
                 return True
-            if speed2 > 0.0 and float(a @ e) / speed2 < self.min_progress:
-                return True
-        grip = float(expert[3])
-        return abs(grip) >= self.gripper_deadband and float(action[3]) * grip <= 0.0
-
-
-@dataclass(frozen=True)
-class PaceGapRule:
-    """C = 1 when the hand's motion is farther than `threshold` (L-inf) from the expert's
-    motion at any pace between `min_pace` and full speed, or the gripper goes the wrong way.
-
-    motion: d = min over lam in [min_pace, 1] of |a[:3] - lam * e[:3]|, with lam the projection
-      of a on e clipped to that range (the least-squares pace), and d in the L-inf norm;
-    gripper: as the direction rule's (judged only where the expert's command is decisive).
-    Like a gap rule it asks for the expert's motion with a precision, unlike it it accepts
-    that motion at a slower pace: the expert's action times 0.5 is compliant.
-    """
-
-    threshold: float = 0.25
-    min_pace: float = 0.25
-    gripper_deadband: float = 0.5
-
-    def violates(self, action: np.ndarray, expert: np.ndarray) -> bool:
-        a, e = action[:3], expert[:3]
-        speed2 = float(e @ e)
-        pace = min(1.0, max(self.min_pace, float(a @ e) / speed2)) if speed2 > 0.0 else 1.0
-        if float(np.max(np.abs(a - pace * e))) > self.threshold:
-            return True
         grip = float(expert[3])
         return abs(grip) >= self.gripper_deadband and float(action[3]) * grip <= 0.0
 
@@ -83,15 +53,14 @@ class GapRule:
         return float(np.linalg.norm(action - expert, ord=order)) > self.threshold
 
 
-RULES: dict[str, DirectionRule | PaceGapRule | GapRule] = {
+RULES: dict[str, DirectionRule | GapRule] = {
     "direction": DirectionRule(),
-    "pace_gap": PaceGapRule(),
     "gap_linf": GapRule(threshold=0.25, norm="linf"),
     "gap_l2": GapRule(threshold=0.5, norm="l2"),
 }
 """The rules users choose by name, with their default thresholds."""
 
 
-def make_rule(name: str, threshold: float | None = None) -> DirectionRule | PaceGapRule | GapRule:
+def make_rule(name: str, threshold: float | None = None) -> DirectionRule | GapRule:
     rule = RULES[name]
     return rule if threshold is None else replace(rule, threshold=threshold)

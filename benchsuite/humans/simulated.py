@@ -54,7 +54,7 @@ class SimulatedHumanConfig(BaseModel):
     false_alarm: float = Field(
         0.0, ge=0.0, le=1.0, description="probability of stepping in on a fine one"
     )
-    rule: Literal["direction", "pace_gap", "gap_linf", "gap_l2"] = "direction"
+    rule: Literal["direction", "gap_linf", "gap_l2"] = "direction"
     threshold: float | None = Field(None, description="the rule's threshold; None: its default")
     mistake: Literal["uniform", "noise", "noop"] = "uniform"
     mistake_scale: float = Field(0.5, gt=0.0, description="std of the `noise` mistake")
