@@ -24,10 +24,12 @@ test: install
 test-fast: install
 	$(BIN)/pytest -m "not slow"
 
-# Until the suites issue lands: the simulated human's own skill on a few tasks, measured now.
+# Until the suites issue lands: the simulated human on five tasks, measured now: the expert's
+# own skill, and how its intention rule treats stand-in agents.
+BENCH_TASKS := reach-v3 drawer-close-v3 button-press-topdown-v3 door-open-v3 pick-place-v3
 bench: install
-	$(BIN)/benchsuite experts --tasks reach-v3 drawer-close-v3 button-press-topdown-v3 door-open-v3 \
-		pick-place-v3 --episodes 10
+	$(BIN)/benchsuite experts --tasks $(BENCH_TASKS) --episodes 10
+	$(BIN)/benchsuite human calibrate --tasks $(BENCH_TASKS) --steps 1000
 
 # Training speed of PVP-TD3 against stock SB3 TD3 in one invocation; writes results/perf.json.
 perf: install

@@ -1,7 +1,13 @@
-"""Shared test setup."""
+"""Shared test setup: warning filters, one torch thread, the reach-v3 task, the CLI runner."""
+
+import os
+import subprocess
+import sys
 
 import pytest
 import torch
+
+from benchsuite.registry import TASKS
 
 
 def pytest_configure(config):
@@ -14,3 +20,30 @@ def pytest_configure(config):
 def _one_torch_thread():
     """Unit tests run on one core (with OMP_NUM_THREADS=1): deterministic and comparable."""
     torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="session")
+def reach():
+    """reach-v3 and its (observation, action) spaces."""
+    task = TASKS.get("reach-v3")
+    env = task.make_env(0, 50)
+    spaces = env.observation_space, env.action_space
+    env.close()
+    return task, spaces
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    """`benchsuite ARGS` in a fresh process, one thread, output captured."""
+    return subprocess.run(
+        [sys.executable, "-m", "benchsuite.cli", *args],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+        timeout=300,
+        check=False,
+    )
+
+
+def flat(text: str) -> str:
+    """The text with its line wrapping undone (rich wraps long messages)."""
+    return " ".join(text.split())

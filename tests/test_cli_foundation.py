@@ -1,33 +1,16 @@
 """The `benchsuite` command of the foundation: `list`, `experts`, and bad input (exit 2)."""
 
 import json
-import os
-import subprocess
-import sys
 
 import pytest
+from conftest import flat, run_cli
 from metaworld.env_dict import ALL_V3_ENVIRONMENTS
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    return subprocess.run(
-        [sys.executable, "-m", "benchsuite.cli", *args],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=300,
-        check=False,
-    )
-
-
-def _flat(text: str) -> str:
-    """The text with its line wrapping undone (rich wraps long messages)."""
-    return " ".join(text.split())
-
-
 def test_experts_json():
-    result = _cli("experts", "--tasks", "reach-v3", "drawer-close-v3", "--episodes", "2", "--json")
+    result = run_cli(
+        "experts", "--tasks", "reach-v3", "drawer-close-v3", "--episodes", "2", "--json"
+    )
     assert result.returncode == 0, result.stderr
     reports = json.loads(result.stdout)
     assert [r["task"] for r in reports] == ["reach-v3", "drawer-close-v3"]
@@ -41,7 +24,7 @@ def test_experts_json():
 
 
 def test_list_json():
-    result = _cli("list", "--json")
+    result = run_cli("list", "--json")
     assert result.returncode == 0, result.stderr
     listing = json.loads(result.stdout)
     assert set(listing) == {"algorithms", "humans", "tasks"}
@@ -55,9 +38,9 @@ def test_list_json():
 
 
 def test_unknown_task_suggests_the_close_name():
-    result = _cli("experts", "--tasks", "rech-v3", "--episodes", "1")
+    result = run_cli("experts", "--tasks", "rech-v3", "--episodes", "1")
     assert result.returncode == 2
-    stderr = _flat(result.stderr)
+    stderr = flat(result.stderr)
     assert "did you mean" in stderr and "reach-v3" in stderr
     assert "Traceback" not in result.stderr + result.stdout
 
@@ -73,7 +56,7 @@ def test_unknown_task_suggests_the_close_name():
     ids=["bad-flag", "zero-episodes", "non-integer-episodes", "bad-command"],
 )
 def test_bad_arguments_exit_2_without_traceback(args, mentions):
-    result = _cli(*args)
+    result = run_cli(*args)
     assert result.returncode == 2
     assert mentions in result.stderr
     assert "Traceback" not in result.stderr + result.stdout

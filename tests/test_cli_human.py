@@ -1,11 +1,9 @@
 """`benchsuite human inspect`: its JSON figures, and bad input (exit 2, no traceback)."""
 
 import json
-import os
-import subprocess
-import sys
 
 import pytest
+from conftest import flat, run_cli
 
 FIGURES = {
     "epsilon_hat",
@@ -21,21 +19,8 @@ FIGURES = {
 }
 
 
-def _inspect(*args: str) -> subprocess.CompletedProcess:
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    return subprocess.run(
-        [sys.executable, "-m", "benchsuite.cli", "human", "inspect", *args],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=300,
-        check=False,
-    )
-
-
-def _flat(text: str) -> str:
-    """The text with its line wrapping undone (rich wraps long messages)."""
-    return " ".join(text.split())
+def _inspect(*args: str):
+    return run_cli("human", "inspect", *args)
 
 
 def test_inspect_json_reports_the_figures():
@@ -102,6 +87,6 @@ def test_bad_input_exits_2_naming_the_parameter(args, mentions):
     result = _inspect(*args, "--steps", "20", "--json")
     assert result.returncode == 2, result.stdout + result.stderr
     assert "Traceback" not in result.stderr + result.stdout
-    stderr = _flat(result.stderr)
+    stderr = flat(result.stderr)
     for word in mentions:
         assert word in stderr, (word, stderr)

@@ -18,19 +18,9 @@ from benchsuite.algorithms.imitation import (
     SiriusConfig,
 )
 from benchsuite.humans import make_human
-from benchsuite.registry import TASKS
 from benchsuite.training import Budget, Session
 
 TINY = {"hidden": [16], "batch_size": 16, "updates_per_fit": 5}
-
-
-@pytest.fixture(scope="module")
-def reach():
-    task = TASKS.get("reach-v3")
-    env = task.make_env(0, 50)
-    spaces = env.observation_space, env.action_space
-    env.close()
-    return task, spaces
 
 
 def _session(task, algo, steps: int, eval_every: int | None = None, seed: int = 0) -> Session:

@@ -12,7 +12,6 @@ import torch
 from benchsuite.algorithms.buffers import ReplayBuffer
 from benchsuite.algorithms.pvp import LOG_FIELDS, PVP, PVPConfig, PVPReweight, PVPReweightConfig
 from benchsuite.humans import make_human
-from benchsuite.registry import TASKS
 from benchsuite.training import Budget, Session, TrainingDiverged, Transition
 
 BOX_1D = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
@@ -396,15 +395,6 @@ def test_update_logs_the_share_of_the_batch_split():
 
 
 # --------------------------------------------------------------------------- on reach-v3
-@pytest.fixture(scope="module")
-def reach():
-    task = TASKS.get("reach-v3")
-    env = task.make_env(0, 50)
-    spaces = env.observation_space, env.action_space
-    env.close()
-    return task, spaces
-
-
 def _session(task, algo, steps: int, seed: int = 0) -> Session:
     human = make_human({"model": "simulated"}, task, seed)
     budget = Budget(env_steps=steps, eval_every=steps, eval_episodes=1, horizon=50)

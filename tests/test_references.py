@@ -2,22 +2,12 @@
 a Session on the bare reach-v3 env."""
 
 import numpy as np
-import pytest
 
 from benchsuite.algorithms.references import ExpertConfig, ExpertReference, TD3Config, TD3Reference
-from benchsuite.registry import ALGORITHMS, TASKS
+from benchsuite.registry import ALGORITHMS
 from benchsuite.training import Budget, Session
 
 TD3_TINY = {"hidden": [32, 32], "batch_size": 32, "learning_starts": 100, "buffer_size": 1000}
-
-
-@pytest.fixture(scope="module")
-def reach():
-    task = TASKS.get("reach-v3")
-    env = task.make_env(0, 50)
-    spaces = env.observation_space, env.action_space
-    env.close()
-    return task, spaces
 
 
 def test_references_are_registered_and_need_no_human():
