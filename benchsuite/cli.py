@@ -17,7 +17,7 @@ from benchsuite.humans.inspect import AGENTS
 from benchsuite.registry import ALGORITHMS, HUMANS, TASKS
 
 console = Console()
-errors = Console(stderr=True)
+errors = Console(stderr=True, soft_wrap=True)  # messages stay one line per problem
 
 
 def _summary(obj) -> str:
@@ -297,6 +297,20 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_validate(args: argparse.Namespace) -> int:
+    from benchsuite.config import load_suite, run_count
+
+    suite = load_suite(args.file, args.set)
+    console.print(
+        f"[green]valid[/]: suite {suite.name!r}, {run_count(suite)} runs: "
+        f"{len(suite.tasks)} tasks x {len(suite.humans)} humans x {len(suite.algorithms)} "
+        f"algorithms x {len(suite.seeds)} seeds (an algorithm without a human runs once per "
+        f"task and seed), {suite.budget.env_steps} env steps each",
+        highlight=False,
+    )
+    return 0
+
+
 def cmd_perf(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -381,6 +395,17 @@ def build_parser() -> argparse.ArgumentParser:
     calibrate.add_argument("--seed", type=int, default=0)
     calibrate.add_argument("--format", choices=("table", "markdown", "json"), default="table")
     calibrate.set_defaults(handler=cmd_human_calibrate)
+
+    validate = commands.add_parser("validate", help="check a suite file; exit 2 if invalid")
+    validate.add_argument("file")
+    validate.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a value, e.g. budget.env_steps=2000",
+    )
+    validate.set_defaults(handler=cmd_validate)
 
     training = commands.add_parser("train", help="train one algorithm on one task and seed")
     training.add_argument("--task", required=True)

@@ -1,0 +1,326 @@
+"""Suites: the YAML schema as pydantic models, loading with `extends:` and `--set` overrides,
+and errors that name the file, the line, the field path, what was expected and close names.
+
+    name: smoke                       # results go to <results>/<name>/
+    description: one line
+    extends: base.yaml                # optional: a base suite this one overrides, key by key
+    seeds: [0, 1, 2]                  # or an integer count (3 means [0, 1, 2])
+    budget: {env_steps: 10000, eval_every: 2000, eval_episodes: 10, human_steps: null}
+    tasks: [reach-v3, drawer-close-v3]
+    humans:     {careful: {model: simulated, epsilon: 0.0, kappa: 0.0}}
+    algorithms:
+      pvp: {algo: pvp}
+      pvp_2to1: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 2.0}}
+
+Nothing runs until the whole suite is valid: `load_suite` raises one BadInput listing every
+problem found.
+"""
+
+import difflib
+import typing
+from pathlib import Path
+from typing import Annotated, Any
+
+import yaml
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from benchsuite.algorithms import algorithm_class
+from benchsuite.errors import BadInput, UnknownName
+from benchsuite.registry import HUMANS, TASKS
+
+
+def _known_task(name: str) -> str:
+    try:
+        TASKS.get(name)
+    except UnknownName as error:
+        raise ValueError(str(error)) from None
+    return name
+
+
+TaskName = Annotated[str, AfterValidator(_known_task)]
+
+
+class SuiteBudget(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    env_steps: int = Field(gt=0, description="environment steps of training per run")
+    eval_every: int = Field(gt=0, description="env steps between evaluation points")
+    eval_episodes: int = Field(10, gt=0, description="fixed evaluation goals, agent alone")
+    human_steps: int | None = Field(None, gt=0, description="cap on human-controlled steps")
+    horizon: int | None = Field(None, gt=0, description="episode length; null: the task's")
+    end_on_success: bool = Field(False, description="training episodes end at their first success")
+
+
+class Suite(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+    description: str = ""
+    seeds: list[int] | int
+    budget: SuiteBudget
+    tasks: list[TaskName] = Field(min_length=1)
+    humans: dict[str, dict[str, Any]] = Field(default_factory=dict)
+    algorithms: dict[str, dict[str, Any]] = Field(min_length=1)
+
+    @field_validator("seeds")
+    @classmethod
+    def _seed_list(cls, seeds: list[int] | int) -> list[int]:
+        if isinstance(seeds, int):
+            if seeds < 1:
+                raise ValueError("a seed count must be at least 1")
+            return list(range(seeds))
+        if not seeds or len(set(seeds)) != len(seeds):
+            raise ValueError("seeds must be a non-empty list of distinct integers")
+        return seeds
+
+
+def load_suite(path: Path | str, overrides: list[str] = ()) -> Suite:
+    """Reads, merges (`extends:`), overrides (`--set KEY=VALUE`) and validates a suite."""
+    path = Path(path)
+    data, lines = _read_with_extends(path)
+    for override in overrides:
+        key, value = _parse_override(override)
+        _set_path(data, key, value)
+        lines[tuple(key)] = f"--set {override}"
+    return validate_suite(data, path, lines)
+
+
+def validate_suite(data: dict, path: Path, lines: dict[tuple, Any] | None = None) -> Suite:
+    lines = lines or {}
+    problems: list[str] = []
+    try:
+        suite = Suite.model_validate(data)
+    except ValidationError as error:
+        problems += [_describe(problem, path, lines, Suite) for problem in error.errors()]
+        suite = None
+    for section, check in (("humans", _check_human), ("algorithms", _check_algorithm)):
+        entries = data.get(section)
+        if isinstance(entries, dict):
+            for name, spec in entries.items():
+                problems += check(spec, (section, name), path, lines)
+    if suite is not None and not suite.humans:
+        for name, spec in suite.algorithms.items():
+            if algorithm_class(spec).uses_human:
+                problems.append(
+                    _located(
+                        path,
+                        lines,
+                        ("algorithms", name),
+                        f"algorithms.{name}: {spec['algo']} learns from a human; humans: is empty",
+                    )
+                )
+    if problems:
+        raise BadInput("\n".join(problems))
+    return suite
+
+
+def run_count(suite: Suite) -> int:
+    """tasks x humans x algorithms x seeds, an algorithm without a human counted once per
+    task and seed."""
+    per_task_seed = sum(
+        len(suite.humans) if algorithm_class(spec).uses_human else 1
+        for spec in suite.algorithms.values()
+    )
+    return per_task_seed * len(suite.tasks) * len(suite.seeds)
+
+
+def _check_human(spec, where: tuple, path: Path, lines: dict) -> list[str]:
+    if not isinstance(spec, dict):
+        return [_located(path, lines, where, f"{_dotted(where)}: expected a mapping")]
+    try:
+        cls = HUMANS.get(spec.get("model", "simulated"))
+    except UnknownName as error:
+        return [_located(path, lines, (*where, "model"), f"{_dotted(where)}.model: {error}")]
+    return _validate_with(cls.Config, spec, where, path, lines)
+
+
+def _check_algorithm(spec, where: tuple, path: Path, lines: dict) -> list[str]:
+    if not isinstance(spec, dict):
+        return [_located(path, lines, where, f"{_dotted(where)}: expected a mapping")]
+    try:
+        cls = algorithm_class(spec, _dotted(where))
+    except UnknownName as error:
+        return [_located(path, lines, (*where, "algo"), f"{_dotted(where)}.algo: {error}")]
+    except BadInput as error:
+        return [_located(path, lines, where, str(error))]
+    return _validate_with(cls.Config, spec, where, path, lines)
+
+
+def _validate_with(model: type[BaseModel], spec: dict, where: tuple, path, lines) -> list[str]:
+    try:
+        model.model_validate(spec)
+    except ValidationError as error:
+        return [_describe(problem, path, lines, model, where) for problem in error.errors()]
+    return []
+
+
+def _describe(problem: dict, path: Path, lines: dict, model, prefix: tuple = ()) -> str:
+    """One problem as 'FILE:LINE: field.path: what was wrong (got X); did you mean ...'."""
+    loc = _data_path(problem["loc"], model)
+    full = (*prefix, *loc)
+    kind = problem["type"]
+    if kind == "extra_forbidden":
+        allowed = _keys_at(model, loc[:-1])
+        message = f"unknown key {loc[-1]!r}"
+        close = difflib.get_close_matches(str(loc[-1]), allowed, n=3, cutoff=0.5)
+        message += f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+        message += f" (allowed: {', '.join(allowed)})" if allowed else ""
+    elif kind == "missing":
+        message = "missing (required)"
+    else:
+        message = problem["msg"].replace("Input should be", "expected").replace("Value error, ", "")
+        if kind.startswith("literal") or "enum" in kind:
+            message = message.replace("expected", "expected one of", 1)
+        if kind != "value_error":
+            message += f" (got {problem.get('input')!r})"
+    return _located(path, lines, full, f"{_dotted(full) or '(top level)'}: {message}")
+
+
+def _data_path(loc: tuple, model) -> tuple:
+    """pydantic's error location less the tags it adds for unions (`fixed` of a ratio)."""
+    path, current = [], model
+    for part in loc:
+        options = _models_in(current)
+        if isinstance(part, str) and part not in _field_names(options) and _is_tag(part, options):
+            continue
+        path.append(part)
+        current = _field_annotation(options, part)
+    return tuple(path)
+
+
+def _keys_at(model, loc: tuple) -> list[str]:
+    current = model
+    for part in loc:
+        current = _field_annotation(_models_in(current), part)
+    return sorted(_field_names(_models_in(current)))
+
+
+def _models_in(annotation) -> list[type[BaseModel]]:
+    """The pydantic models an annotation may hold (unions, Optional, Annotated, lists, dicts)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    found: list[type[BaseModel]] = []
+    for arg in typing.get_args(annotation):
+        found += _models_in(arg)
+    return found
+
+
+def _field_names(models: list[type[BaseModel]]) -> set[str]:
+    return {name for model in models for name in model.model_fields}
+
+
+def _field_annotation(models: list[type[BaseModel]], part):
+    for model in models:
+        if isinstance(part, str) and part in model.model_fields:
+            return model.model_fields[part].annotation
+    return None
+
+
+def _is_tag(part: str, models: list[type[BaseModel]]) -> bool:
+    """Whether `part` is the discriminator value of one of the union members."""
+    for model in models:
+        for field in model.model_fields.values():
+            args = typing.get_args(field.annotation)
+            if typing.get_origin(field.annotation) is typing.Literal and part in args:
+                return True
+    return False
+
+
+def _dotted(loc: tuple) -> str:
+    return ".".join(f"[{part}]" if isinstance(part, int) else str(part) for part in loc).replace(
+        ".[", "["
+    )
+
+
+def _located(path: Path, lines: dict, loc: tuple, message: str) -> str:
+    """Prefixes `message` with FILE:LINE of the nearest located ancestor of `loc`."""
+    for depth in range(len(loc), -1, -1):
+        where = lines.get(tuple(loc[:depth]))
+        if where is not None:
+            return f"{where}: {message}"
+    return f"{path}: {message}"
+
+
+# ----------------------------------------------------------------------- reading the YAML
+
+
+def _read_with_extends(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict]:
+    data, lines = _read_yaml(path)
+    base = data.pop("extends", None)
+    if base is None:
+        return data, lines
+    if not isinstance(base, str):
+        raise BadInput(f"{lines.get(('extends',), path)}: extends: expected a file name")
+    base_path = (path.parent / base).resolve()
+    if base_path in seen:
+        raise BadInput(f"{path}: extends: {base} extends itself (a cycle)")
+    base_data, base_lines = _read_with_extends(base_path, (*seen, path.resolve()))
+    return _merge(base_data, data), {**base_lines, **lines}
+
+
+def _merge(base: dict, override: dict) -> dict:
+    """Mappings merge key by key; any other value of `override` replaces the base's."""
+    merged = dict(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = _merge(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def _read_yaml(path: Path) -> tuple[dict, dict[tuple, str]]:
+    """The file's mapping and, for each key path, 'FILE:LINE' where it is written."""
+    if not path.is_file():
+        raise BadInput(f"{path}: no such file")
+    text = path.read_text()
+    try:
+        node = yaml.compose(text)
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}" if mark else str(path)
+        raise BadInput(f"{where}: not valid YAML: {getattr(error, 'problem', error)}") from None
+    if data is None:
+        raise BadInput(
+            f"{path}: the file is empty; a suite is a mapping (name, seeds, budget, ...)"
+        )
+    if not isinstance(data, dict):
+        raise BadInput(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    lines: dict[tuple, str] = {}
+    _index_lines(node, (), path, lines)
+    return data, lines
+
+
+def _index_lines(node, loc: tuple, path: Path, lines: dict) -> None:
+    lines[loc] = f"{path}:{node.start_mark.line + 1}"
+    if isinstance(node, yaml.MappingNode):
+        for key, value in node.value:
+            _index_lines(value, (*loc, key.value), path, lines)
+            lines[(*loc, key.value)] = f"{path}:{key.start_mark.line + 1}"
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _index_lines(item, (*loc, i), path, lines)
+
+
+def _parse_override(text: str) -> tuple[list[str], Any]:
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise BadInput(f"--set {text}: expected KEY=VALUE, for example budget.env_steps=2000")
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError:
+        raise BadInput(f"--set {text}: the value is not valid YAML") from None
+    return key.strip().split("."), parsed
+
+
+def _set_path(data: dict, key: list[str], value) -> None:
+    node = data
+    for part in key[:-1]:
+        child = node.get(part)
+        if child is None:
+            child = node[part] = {}
+        if not isinstance(child, dict):
+            raise BadInput(f"--set {'.'.join(key)}: {part} is not a mapping")
+        node = child
+    node[key[-1]] = value
