@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 export OMP_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
-.PHONY: install test test-fast bench perf lint experts
+.PHONY: install test test-fast smoke bench perf lint experts
 
 install: $(STAMP)
 
@@ -23,6 +23,9 @@ test: install
 
 test-fast: install
 	$(BIN)/pytest -m "not slow"
+
+smoke: install
+	$(BIN)/benchsuite run suites/smoke.yaml
 
 # Until the suites issue lands: the simulated human on five tasks, measured now: the expert's
 # own skill, and how its intention rule treats stand-in agents.

@@ -311,11 +311,73 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_run(args: argparse.Namespace) -> int:
+    import multiprocessing
+    import os
+    from pathlib import Path
+
+    from benchsuite.config import load_suite
+    from benchsuite.runner.display import RunDisplay
+    from benchsuite.runner.execute import execute, status_of, to_execute
+    from benchsuite.runner.plan import plan
+
+    suite = load_suite(args.suite, args.set)
+    results = Path(args.results) / suite.name
+    runs = plan(suite)
+    chosen = to_execute(runs, results, args.force, args.retry_failed)
+    if args.dry_run:
+        table = Table(
+            title=f"suite {suite.name}: {len(runs)} runs, {len(chosen)} to run, "
+            f"results in {results}"
+        )
+        for column in ("run", "task", "algorithm", "human", "seed", "status", "will run"):
+            table.add_column(column)
+        chosen_ids = {run.run_id for run in chosen}
+        for run in runs:
+            table.add_row(
+                run.run_id,
+                run.task,
+                run.algorithm,
+                run.human or "-",
+                str(run.seed),
+                status_of(results / run.run_id),
+                "yes" if run.run_id in chosen_ids else "no",
+            )
+        console.print(table)
+        return 0
+    workers = args.workers or os.cpu_count() or 1
+    console.print(
+        f"suite {suite.name}: {len(runs)} runs, {len(runs) - len(chosen)} already "
+        f"finished, {len(chosen)} to run on {workers} workers; results in {results}"
+    )
+    if not chosen:
+        return 0
+    with multiprocessing.get_context("spawn").Manager() as manager:
+        updates = manager.Queue()
+        with RunDisplay(console, chosen, updates) as display:
+            outcome = execute(
+                chosen,
+                results,
+                workers,
+                sys.argv,
+                on_finish=display.finished,
+                progress_queue=updates,
+            )
+    console.print(
+        f"done {outcome.count('done')}, failed {outcome.count('failed')}, "
+        f"claimed by another command {outcome.count('claimed')}"
+    )
+    for summary in outcome.summaries:
+        if summary["status"] == "failed":
+            errors.print(f"[red]failed[/] {summary['run_id']}: {summary.get('error')}")
+    return 1 if outcome.count("failed") else 0
+
+
 def cmd_perf(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from benchsuite.perf import compare
-    from benchsuite.store import write_json
+    from benchsuite.runner.store import write_json
 
     task = TASKS.get(args.task)
     result = compare(task, args.warmup, args.steps, args.rounds, args.seed, progress=console.log)
@@ -406,6 +468,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a value, e.g. budget.env_steps=2000",
     )
     validate.set_defaults(handler=cmd_validate)
+
+    run = commands.add_parser("run", help="run a suite (resumable); results in RESULTS/NAME")
+    run.add_argument("suite")
+    run.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        help="local worker processes (default: the number of cores)",
+    )
+    run.add_argument("--executor", choices=("local",), default="local")
+    run.add_argument("--results", default="results")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    run.add_argument("--dry-run", action="store_true", help="print the plan, run nothing")
+    run.add_argument("--force", action="store_true", help="redo every run")
+    run.add_argument("--retry-failed", action="store_true", help="redo the failed runs")
+    run.set_defaults(handler=cmd_run)
 
     training = commands.add_parser("train", help="train one algorithm on one task and seed")
     training.add_argument("--task", required=True)

@@ -22,18 +22,31 @@ The same flags go to `self.log` (a ComplianceLog) for the compliance figures of 
 import gymnasium as gym
 import numpy as np
 
+from benchsuite.humans.simulated import HumanStep
 from benchsuite.metrics import ComplianceLog
 
 
 class SharedControl(gym.Wrapper):
-    def __init__(self, env: gym.Env, human):
+    """`max_human_steps`: once the human has controlled that many steps it leaves: it no longer
+    steps in (its rule still judges the proposals for the record, with `decision` False)."""
+
+    def __init__(self, env: gym.Env, human, max_human_steps: int | None = None):
         super().__init__(env)
         self.human = human
+        self.max_human_steps = max_human_steps
+        self.human_steps = 0
         self.log = ComplianceLog()
         self._low, self._high = env.action_space.low, env.action_space.high
         self._obs: np.ndarray | None = None
         self._t = 0
         self._was_takeover = False
+
+    @property
+    def human_steps_left(self) -> int | None:
+        """None: no cap."""
+        if self.max_human_steps is None:
+            return None
+        return max(0, self.max_human_steps - self.human_steps)
 
     def reset(self, *, seed=None, options=None):
         obs, info = self.env.reset(seed=seed, options=options)
@@ -47,8 +60,15 @@ class SharedControl(gym.Wrapper):
         proposal = None
         if action is not None:
             proposal = np.clip(np.asarray(action, dtype=self._low.dtype), self._low, self._high)
-        decided = self.human.step(self._obs, proposal)
+        if self.human_steps_left == 0:
+            if proposal is None:
+                raise RuntimeError("the human's budget of steps is spent: it cannot demonstrate")
+            violation = self.human.violates(self._obs, proposal)
+            decided = HumanStep(False, False, False, None, violation, False)
+        else:
+            decided = self.human.step(self._obs, proposal)
         takeover = decided.takeover
+        self.human_steps += takeover
         executed = decided.action if takeover else proposal
         obs, reward, terminated, truncated, info = self.env.step(executed)
         record = {

@@ -4,7 +4,7 @@ the budget, periodic evaluation of the agent alone on the fixed goals, and the r
 Algorithms drive the session; the session never calls into the algorithm except its policy
 (for evaluation) and `curve_extras` (figures for the curve):
 
-    session = Session(task, human, budget, seed, algorithm)
+    session = Session(task, human, budget, seed, algorithm, on_progress)
     algorithm.learn(session)        # loops `while session.running: session.step(action)`
     result = session.result()
 """
@@ -35,6 +35,7 @@ class Budget:
     eval_episodes: int = 10
     horizon: int | None = None  # None: the task's default (500 on Meta-World)
     end_on_success: bool = False  # training episodes end at their first success
+    human_steps: int | None = None  # cap on human-controlled steps (None: no cap)
 
 
 @dataclass(frozen=True)
@@ -69,7 +70,7 @@ class EndOnSuccess(gym.Wrapper):
 
 
 class Session:
-    def __init__(self, task: Task, human, budget: Budget, seed: int, algorithm):
+    def __init__(self, task: Task, human, budget: Budget, seed: int, algorithm, on_progress=None):
         self.task = task
         self.budget = budget
         self.algorithm = algorithm
@@ -77,8 +78,9 @@ class Session:
         env = task.make_env(seed, budget.horizon)
         if budget.end_on_success:
             env = EndOnSuccess(env)
-        self.env = SharedControl(env, human) if human is not None else env
+        self.env = SharedControl(env, human, budget.human_steps) if human is not None else env
         self.human = human
+        self.on_progress = on_progress  # called as (env steps, last success) now and then
         self.env_steps = 0
         self.curve: list[dict] = []
         self.train_log: list[dict] = []
@@ -97,7 +99,12 @@ class Session:
 
     @property
     def human_steps(self) -> int:
-        return sum(self.env.log.columns["takeover"]) if self.human is not None else 0
+        return self.env.human_steps if self.human is not None else 0
+
+    @property
+    def human_steps_left(self) -> int | None:
+        """Human-controlled steps left in the budget (None: no cap, or no human)."""
+        return self.env.human_steps_left if self.human is not None else None
 
     def step(self, action: np.ndarray | None) -> Transition:
         """One env step with the agent's proposal (None: the human in full control, for
@@ -105,6 +112,10 @@ class Session:
         begins on an `eval_every` boundary, so that it has learned from the step before."""
         if self.env_steps % self.budget.eval_every == 0:
             self._evaluate()
+        if self.on_progress is not None and self.env_steps % 250 == 0:
+            self.on_progress(self.env_steps, self.curve[-1]["success"] if self.curve else None)
+        if action is not None and not np.isfinite(action).all():
+            raise TrainingDiverged(f"non-finite action {action} at env step {self.env_steps}")
         obs = self.obs
         next_obs, reward, terminated, truncated, info = self.env.step(action)
         self.env_steps += 1
@@ -194,6 +205,7 @@ def train(
     budget: Budget,
     seed: int,
     gamma: float = 0.99,
+    on_progress=None,
 ):
     """Trains one algorithm with one human on one task and seed: (algorithm, RunResult).
     Seeds torch, numpy's global generator and the env; one torch thread."""
@@ -205,6 +217,6 @@ def train(
     env.close()
     uses_human = algorithm_class(algorithm_spec).uses_human
     human = make_human(human_spec or {}, task, seed) if uses_human else None
-    session = Session(task, human, budget, seed, algorithm)
+    session = Session(task, human, budget, seed, algorithm, on_progress)
     algorithm.learn(session)
     return algorithm, session.result(gamma)

@@ -127,7 +127,7 @@ class ImitationLearner(Algorithm):
     def collect_demonstrations(self, session, steps: int, refit_every: int | None) -> None:
         """The human in full control for `steps` steps, refitting every `refit_every` rows."""
         for done in range(1, steps + 1):
-            if not session.running:
+            if not session.running or session.human_steps_left == 0:
                 break
             step = session.step(None)
             self.data.add(step.obs, step.info["behavior_action"], DEMO)

@@ -1,0 +1,1 @@
+"""Suite -> RunSpecs (plan) -> results on disk (execute, store)."""

@@ -1,0 +1,64 @@
+"""The rich progress display of `benchsuite run`: an overall bar with ETA and one line per
+running run (task, algorithm, seed, env steps, current success), fed by the workers."""
+
+import queue as queue_module
+import threading
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+
+class RunDisplay:
+    def __init__(self, console: Console, runs: list, updates):
+        self.updates = updates
+        self.runs = {run.run_id: run for run in runs}
+        self.progress = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[detail]}"),
+            TimeRemainingColumn(),
+            console=console,
+        )
+        self.overall = self.progress.add_task("runs", total=len(runs), detail="")
+        self.lines: dict[str, int] = {}
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._listen, daemon=True)
+
+    def __enter__(self):
+        self.progress.start()
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join(timeout=2)
+        self.progress.stop()
+
+    def finished(self, run, summary: dict) -> None:
+        line = self.lines.pop(run.run_id, None)
+        if line is not None:
+            self.progress.remove_task(line)
+        self.progress.advance(self.overall)
+        status = summary["status"]
+        style = {"done": "green", "failed": "red"}.get(status, "yellow")
+        success = summary.get("final_success")
+        shown = "" if success is None else f" final success {success:.2f}"
+        self.progress.console.print(f"[{style}]{status}[/] {run.run_id}{shown}", highlight=False)
+
+    def _listen(self) -> None:
+        while not self._stop.is_set():
+            try:
+                run_id, env_steps, success = self.updates.get(timeout=0.2)
+            except (queue_module.Empty, EOFError, OSError):
+                continue
+            run = self.runs.get(run_id)
+            if run is None:
+                continue
+            if run_id not in self.lines:
+                label = f"  {run.task} {run.algorithm} {run.human or ''} seed {run.seed}"
+                self.lines[run_id] = self.progress.add_task(
+                    label, total=run.budget["env_steps"], detail=""
+                )
+            detail = "" if success is None else f"success {success:.2f}"
+            self.progress.update(self.lines[run_id], completed=env_steps, detail=detail)

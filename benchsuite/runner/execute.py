@@ -1,0 +1,245 @@
+"""Execution: each planned run in its own worker process, its results written atomically.
+
+- A run that raises (a NaN loss included) is saved as `failed` with its error; the others go on.
+- A run whose summary says done (or pruned) is skipped; `force` redoes it, `retry_failed`
+  redoes failed ones. A run killed half-way has no summary and is redone from its start.
+- A claim file makes two `run` commands on one results folder train each run once.
+- Workers die with the command (Linux), so a killed command leaves no run behind it.
+"""
+
+import ctypes
+import multiprocessing
+import os
+import platform
+import signal
+import subprocess
+import sys
+import time
+import traceback
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+from benchsuite.registry import TASKS
+from benchsuite.runner.plan import RunSpec
+from benchsuite.runner.store import Claim, read_json, write_csv, write_json, write_yaml
+from benchsuite.training import Budget, train
+
+FINISHED = ("done", "pruned")
+PACKAGES = (
+    "benchsuite",
+    "torch",
+    "numpy",
+    "gymnasium",
+    "metaworld",
+    "mujoco",
+    "stable-baselines3",
+    "pydantic",
+    "optuna",
+)
+
+
+def status_of(run_dir: Path) -> str:
+    """done, failed, pruned, or pending (no summary: never run, or killed half-way)."""
+    summary = read_json(run_dir / "summary.json")
+    return summary["status"] if summary else "pending"
+
+
+def to_execute(runs: list[RunSpec], results: Path, force: bool, retry_failed: bool) -> list:
+    chosen = []
+    for run in runs:
+        status = status_of(results / run.run_id)
+        if force or status == "pending" or (retry_failed and status == "failed"):
+            chosen.append(run)
+    return chosen
+
+
+def execute_run(
+    spec: dict, run_dir: str, command: list[str], planned_status: str, progress=None
+) -> dict:
+    """Trains one run (in a worker process) and writes its files; returns its summary.
+    A run that another command claimed, or finished since it was planned, is left alone."""
+    run_dir = Path(run_dir)
+    claim = Claim(run_dir)
+    if not claim.acquire():
+        return {"run_id": spec["run_id"], "status": "claimed"}
+    if status_of(run_dir) != planned_status:
+        claim.release()
+        return {"run_id": spec["run_id"], "status": "claimed"}
+    start = time.time()
+    try:
+        write_yaml(run_dir / "spec.yaml", spec)
+        write_json(run_dir / "repro.json", repro(command))
+        budget = Budget(**spec["budget"])
+        report = _reporter(progress, spec["run_id"])
+        model, result = train(
+            TASKS.get(spec["task"]),
+            spec["algorithm"],
+            spec["human"],
+            budget,
+            spec["seed"],
+            on_progress=report,
+        )
+        write_csv(run_dir / "curve.csv", result.curve)
+        if result.train_log:
+            write_csv(run_dir / "train.csv", result.train_log)
+        model.save(run_dir / "model")
+        summary = _summary(spec, "done", result=result)
+    except Exception as error:
+        (run_dir / "error.txt").write_text(traceback.format_exc())
+        summary = _summary(spec, "failed", error=f"{type(error).__name__}: {error}")
+        summary["wall_s"] = time.time() - start
+    write_json(run_dir / "summary.json", summary)
+    claim.release()
+    return summary
+
+
+def _reporter(queue, run_id: str) -> Callable | None:
+    if queue is None:
+        return None
+    return lambda env_steps, success: queue.put((run_id, env_steps, success))
+
+
+def _summary(spec: dict, status: str, result=None, error: str | None = None) -> dict:
+    summary = {
+        "run_id": spec["run_id"],
+        "suite": spec["suite"],
+        "algorithm": spec["algorithm_name"],
+        "algo": spec["algorithm"]["algo"],
+        "task": spec["task"],
+        "human": spec["human_name"],
+        "seed": spec["seed"],
+        "status": status,
+    }
+    figures = dict.fromkeys(
+        (
+            "env_steps",
+            "final_success",
+            "best_success",
+            "final_return",
+            "human_steps",
+            "takeovers",
+            "intervention_rate",
+            "epsilon_hat",
+            "kappa_hat",
+            "kappa_joint_hat",
+            "violations_discounted",
+            "bound",
+            "bound_holds",
+            "wall_s",
+            "env_steps_per_s",
+        )
+    )
+    if result is not None:
+        compliance = result.compliance or {}
+        figures.update({key: compliance.get(key) for key in figures if key in compliance})
+        figures.update(
+            env_steps=result.env_steps,
+            final_success=result.curve[-1]["success"],
+            best_success=max(point["success"] for point in result.curve),
+            final_return=result.curve[-1]["return"],
+            wall_s=result.wall_s,
+            env_steps_per_s=result.env_steps / result.train_s if result.train_s else None,
+        )
+    summary.update(figures)
+    if error is not None:
+        summary["error"] = error
+    return summary
+
+
+def repro(command: list[str]) -> dict:
+    def package(name: str):
+        try:
+            return version(name)
+        except PackageNotFoundError:
+            return None
+
+    def git(*args: str):
+        try:
+            done = subprocess.run(
+                ["git", *args],
+                capture_output=True,
+                text=True,
+                timeout=10,
+                check=True,
+                cwd=Path(__file__).parent,
+            )
+            return done.stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return None
+
+    status = git("status", "--porcelain")
+    return {
+        "git_sha": git("rev-parse", "HEAD"),
+        "git_dirty": None if status is None else bool(status),
+        "packages": {name: package(name) for name in PACKAGES},
+        "python": platform.python_version(),
+        "cpu": _cpu_name(),
+        "host": platform.node(),
+        "command": command,
+        "torch_threads": 1,
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+
+
+def _cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _worker_init() -> None:
+    os.environ["OMP_NUM_THREADS"] = "1"
+    if sys.platform.startswith("linux"):  # die with the command, even when it is killed -9
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+
+
+@dataclass
+class Outcome:
+    summaries: list[dict] = field(default_factory=list)
+
+    def count(self, status: str) -> int:
+        return sum(summary["status"] == status for summary in self.summaries)
+
+
+def execute(
+    runs: list[RunSpec],
+    results: Path,
+    workers: int,
+    command: list[str],
+    on_start=None,
+    on_finish=None,
+    progress_queue=None,
+) -> Outcome:
+    """Runs `runs` on `workers` local processes; calls back as runs start and finish."""
+    outcome = Outcome()
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init) as pool:
+        futures = {}
+        for run in runs:
+            run_dir = results / run.run_id
+            future = pool.submit(
+                execute_run,
+                run.as_dict(),
+                str(run_dir),
+                command,
+                status_of(run_dir),
+                progress_queue,
+            )
+            futures[future] = run
+        for future in as_completed(futures):
+            run = futures[future]
+            try:
+                summary = future.result()
+            except Exception as error:
+                summary = {"run_id": run.run_id, "status": "failed", "error": repr(error)}
+            outcome.summaries.append(summary)
+            if on_finish:
+                on_finish(run, summary)
+    return outcome

@@ -1,0 +1,94 @@
+"""Result files, written atomically: a temporary file in the same folder, then a rename, so a
+reader (or a killed process) never sees half a file."""
+
+import csv
+import io
+import json
+import os
+import socket
+import tempfile
+from pathlib import Path
+
+import yaml
+
+
+def write_text(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w") as file:
+            file.write(text)
+            file.flush()
+            os.fsync(file.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def write_json(path: Path, data) -> None:
+    write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+
+
+def write_csv(path: Path, rows: list[dict]) -> None:
+    """Rows as CSV, the union of their keys as columns (None as an empty cell)."""
+    columns: list[str] = []
+    for row in rows:
+        columns += [key for key in row if key not in columns]
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_text(path, buffer.getvalue())
+
+
+def write_yaml(path: Path, data) -> None:
+    write_text(path, yaml.safe_dump(data, sort_keys=False))
+
+
+def read_json(path: Path):
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+class Claim:
+    """A run's claim file, created exclusively: two `run` commands on one results folder
+    train each run once between them. A claim whose process is gone (killed, even by
+    kill -9) on this host is stale and taken over."""
+
+    def __init__(self, run_dir: Path):
+        self.path = run_dir / "claim"
+
+    def acquire(self) -> bool:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        for _ in range(2):
+            try:
+                handle = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                if not self._stale():
+                    return False
+                self.path.unlink(missing_ok=True)
+                continue
+            with os.fdopen(handle, "w") as file:
+                json.dump({"pid": os.getpid(), "host": socket.gethostname()}, file)
+            return True
+        return False
+
+    def release(self) -> None:
+        self.path.unlink(missing_ok=True)
+
+    def _stale(self) -> bool:
+        owner = read_json(self.path)
+        if not owner:  # being written right now, or unreadable: not ours to take
+            return False
+        if owner.get("host") != socket.gethostname():
+            return False
+        try:
+            os.kill(int(owner["pid"]), 0)
+        except ProcessLookupError:
+            return True
+        except PermissionError:
+            return False
+        return False

@@ -1,0 +1,221 @@
+"""The runner: planning and run ids, local execution on worker processes, result files,
+failures isolated, resume after a kill, two commands on one results folder."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+from conftest import run_cli
+
+from benchsuite.config import load_suite
+from benchsuite.runner.plan import plan
+
+TINY = [
+    "--set",
+    "budget.env_steps=300",
+    "--set",
+    "budget.eval_every=150",
+    "--set",
+    "budget.eval_episodes=2",
+]
+SUMMARY_KEYS = {
+    "run_id",
+    "suite",
+    "algorithm",
+    "algo",
+    "task",
+    "human",
+    "seed",
+    "status",
+    "env_steps",
+    "final_success",
+    "best_success",
+    "final_return",
+    "human_steps",
+    "takeovers",
+    "intervention_rate",
+    "epsilon_hat",
+    "kappa_hat",
+    "kappa_joint_hat",
+    "violations_discounted",
+    "bound",
+    "bound_holds",
+    "wall_s",
+    "env_steps_per_s",
+}
+
+
+def _suite(tmp_path: Path, algorithms: str, name: str = "t") -> Path:
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(
+        textwrap.dedent(f"""\
+        name: {name}
+        seeds: 2
+        budget: {{env_steps: 300, eval_every: 150, eval_episodes: 2}}
+        tasks: [reach-v3]
+        humans:
+          careful: {{model: simulated}}
+          tired: {{model: simulated, epsilon: 0.1, kappa: 0.2}}
+        algorithms:
+        """)
+        + textwrap.indent(textwrap.dedent(algorithms), "  ")
+    )
+    return path
+
+
+def test_plan_ids_are_stable_across_processes_and_hash_only_what_matters(tmp_path):
+    path = _suite(tmp_path, "pvp: {algo: pvp}\nexpert: {algo: expert}\n")
+    ids = [run.run_id for run in plan(load_suite(path))]
+    # pvp: 2 humans x 2 seeds; the expert uses no human: once per seed
+    assert len(ids) == 4 + 2 and len(set(ids)) == 6
+    code = "from benchsuite.config import load_suite; from benchsuite.runner.plan import plan;"
+    code += f"print([r.run_id for r in plan(load_suite({str(path)!r}))])"
+    other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert other.stdout.strip() == str(ids)
+    renamed = [r.digest for r in plan(load_suite(path))]
+    relabelled = _suite(tmp_path, "mine: {algo: pvp}\nexpert: {algo: expert}\n", name="u")
+    assert [r.digest for r in plan(load_suite(relabelled))][:4] == renamed[:4]
+    longer = [r.digest for r in plan(load_suite(path, ["budget.env_steps=301"]))]
+    assert not set(longer) & set(renamed)
+
+
+def _run(path: Path, results: Path, *extra: str) -> subprocess.CompletedProcess:
+    return run_cli("run", str(path), "--results", str(results), "--workers", "2", *extra)
+
+
+def test_a_suite_runs_on_two_workers_writes_its_files_and_resumes(tmp_path):
+    path = _suite(tmp_path, "pvp: {algo: pvp}\nexpert: {algo: expert}\n")
+    results = tmp_path / "results"
+    first = _run(path, results)
+    assert first.returncode == 0, first.stdout + first.stderr
+    runs = sorted((results / "t").iterdir())
+    assert len(runs) == 6
+    for run in runs:
+        assert {p.name for p in run.iterdir()} >= {
+            "spec.yaml",
+            "summary.json",
+            "curve.csv",
+            "repro.json",
+            "model.pt",
+        }
+        summary = json.loads((run / "summary.json").read_text())
+        assert set(summary) >= SUMMARY_KEYS and summary["status"] == "done"
+        assert summary["env_steps"] == 300
+        curve = (run / "curve.csv").read_text().splitlines()
+        assert curve[0].startswith("env_steps,success,return,human_steps,intervention_rate")
+        assert len(curve) == 1 + 3  # points at 0, 150, 300
+        if summary["algo"] == "expert":
+            assert summary["human"] is None and summary["human_steps"] is None
+            assert summary["final_success"] == 1.0
+        repro = json.loads((run / "repro.json").read_text())
+        assert repro["packages"]["torch"] and repro["command"]
+    stamps = {run.name: (run / "summary.json").stat().st_mtime_ns for run in runs}
+    again = _run(path, results)
+    assert again.returncode == 0 and "6 already finished, 0 to run" in " ".join(
+        again.stdout.split()
+    )
+    assert stamps == {run.name: (run / "summary.json").stat().st_mtime_ns for run in runs}
+    dry = run_cli("run", str(path), "--results", str(results), "--dry-run", "--force")
+    assert dry.returncode == 0 and "6 to run" in dry.stdout
+
+
+def test_a_failing_run_is_saved_as_failed_and_the_others_complete(tmp_path):
+    # an absurd learning rate makes PVP's losses non-finite: the session stops the run
+    path = _suite(tmp_path, "boom: {algo: pvp, learning_rate: 1.0e+30}\nexpert: {algo: expert}\n")
+    results = tmp_path / "results"
+    outcome = _run(path, results)
+    assert outcome.returncode == 1
+    summaries = [json.loads(p.read_text()) for p in (results / "t").glob("*/summary.json")]
+    status = {s["run_id"]: s["status"] for s in summaries}
+    assert len(summaries) == 6
+    assert sorted(status.values()) == ["done", "done"] + ["failed"] * 4
+    failed = [s for s in summaries if s["status"] == "failed"]
+    assert all("TrainingDiverged" in s["error"] for s in failed)
+    assert "Traceback" not in outcome.stdout
+    retry = _run(path, results, "--retry-failed", "--dry-run")
+    assert "4 to run" in " ".join(retry.stdout.split())
+
+
+@pytest.mark.slow
+def test_killing_the_command_loses_no_finished_run(tmp_path):
+    path = _suite(tmp_path, "pvp: {algo: pvp}\nexpert: {algo: expert}\n")
+    results = tmp_path / "results"
+    command = [
+        sys.executable,
+        "-m",
+        "benchsuite.cli",
+        "run",
+        str(path),
+        "--results",
+        str(results),
+        "--workers",
+        "1",
+        "--set",
+        "budget.env_steps=1500",
+        "--set",
+        "budget.eval_every=500",
+    ]
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+    )
+    deadline = time.time() + 240
+    while time.time() < deadline and not list((results / "t").glob("*/summary.json")):
+        time.sleep(0.5)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    finished = {p.parent.name: p.stat().st_mtime_ns for p in (results / "t").glob("*/summary.json")}
+    assert 1 <= len(finished) < 6
+    time.sleep(1.0)  # the workers die with the command
+    again = subprocess.run(
+        command,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+        timeout=600,
+    )
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert f"{len(finished)} already finished" in " ".join(again.stdout.split())
+    after = {p.parent.name: p.stat().st_mtime_ns for p in (results / "t").glob("*/summary.json")}
+    assert len(after) == 6
+    assert all(after[name] == stamp for name, stamp in finished.items())  # not redone
+
+
+def test_two_commands_on_one_results_folder_train_each_run_once(tmp_path):
+    path = _suite(tmp_path, "pvp: {algo: pvp}\nexpert: {algo: expert}\n")
+    results = tmp_path / "results"
+    command = [
+        sys.executable,
+        "-m",
+        "benchsuite.cli",
+        "run",
+        str(path),
+        "--results",
+        str(results),
+        "--workers",
+        "1",
+    ]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    both = [subprocess.Popen(command, stdout=subprocess.PIPE, text=True, env=env) for _ in "ab"]
+    outputs = [" ".join(process.communicate(timeout=600)[0].split()) for process in both]
+    assert all(process.returncode == 0 for process in both), outputs
+    trained = sum(int(out.split("done ")[-1].split(",")[0]) for out in outputs)
+    assert trained == 6, outputs  # each run trained by exactly one of the two commands
+    summaries = list((results / "t").glob("*/summary.json"))
+    assert len(summaries) == 6 and not list((results / "t").glob("*/claim"))
+    assert all(json.loads(p.read_text())["status"] == "done" for p in summaries)
+
+
+@pytest.mark.parametrize("bad", ["--workers 0", "--executor ray"])
+def test_bad_run_flags(tmp_path, bad):
+    path = _suite(tmp_path, "pvp: {algo: pvp}\n")
+    outcome = run_cli("run", str(path), *bad.split())
+    assert outcome.returncode == 2 and "Traceback" not in outcome.stderr
