@@ -22,7 +22,15 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import yaml
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictInt,
+    ValidationError,
+    field_validator,
+)
 
 from benchsuite.algorithms import algorithm_class
 from benchsuite.errors import BadInput, UnknownName
@@ -56,11 +64,19 @@ class Suite(BaseModel):
 
     name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
     description: str = ""
-    seeds: list[int] | int
+    seeds: list[StrictInt] | StrictInt
     budget: SuiteBudget
     tasks: list[TaskName] = Field(min_length=1)
     humans: dict[str, dict[str, Any]] = Field(default_factory=dict)
     algorithms: dict[str, dict[str, Any]] = Field(min_length=1)
+
+    @field_validator("tasks")
+    @classmethod
+    def _distinct_tasks(cls, tasks: list[str]) -> list[str]:
+        repeated = sorted({task for task in tasks if tasks.count(task) > 1})
+        if repeated:
+            raise ValueError(f"tasks listed twice: {', '.join(repeated)}")
+        return tasks
 
     @field_validator("seeds")
     @classmethod
@@ -81,6 +97,8 @@ def load_suite(path: Path | str, overrides: list[str] = ()) -> Suite:
     for override in overrides:
         key, value = _parse_override(override)
         _set_path(data, key, value)
+        for located in [loc for loc in lines if loc[: len(key)] == tuple(key)]:
+            del lines[located]  # the file's lines no longer hold what is under this key
         lines[tuple(key)] = f"--set {override}"
     return validate_suite(data, path, lines)
 
@@ -98,7 +116,7 @@ def validate_suite(data: dict, path: Path, lines: dict[tuple, Any] | None = None
         if isinstance(entries, dict):
             for name, spec in entries.items():
                 problems += check(spec, (section, name), path, lines)
-    if suite is not None and not suite.humans:
+    if not problems and not suite.humans:
         for name, spec in suite.algorithms.items():
             if algorithm_class(spec).uses_human:
                 problems.append(
@@ -273,7 +291,10 @@ def _read_yaml(path: Path) -> tuple[dict, dict[tuple, str]]:
     """The file's mapping and, for each key path, 'FILE:LINE' where it is written."""
     if not path.is_file():
         raise BadInput(f"{path}: no such file")
-    text = path.read_text()
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise BadInput(f"{path}: cannot be read as UTF-8 text ({error})") from None
     try:
         node = yaml.compose(text)
         data = yaml.safe_load(text)

@@ -153,3 +153,28 @@ def test_validate_exit_codes(suites):
 @pytest.mark.parametrize("path", sorted(SUITES.glob("*.yaml")), ids=lambda p: p.name)
 def test_every_shipped_suite_is_valid(path):
     assert run_count(load_suite(path)) > 0
+
+
+def test_more_bad_suites_are_reported_not_crashed_on(tmp_path):
+    lonely = tmp_path / "lonely.yaml"
+    lonely.write_text(
+        "name: x\nseeds: 1\nbudget: {env_steps: 10, eval_every: 10}\n"
+        "tasks: [reach-v3, reach-v3]\nalgorithms:\n"
+        "  p: {algo: pvpp}\n  q: {algo: pvp, batch_size: 1}\n"
+    )
+    problems = _problems(lonely)
+    assert any(":4: tasks: tasks listed twice: reach-v3" in p for p in problems), problems
+    assert any(":6: algorithms.p.algo: unknown algorithm 'pvpp'" in p for p in problems)
+    assert any(":7: algorithms.q.batch_size:" in p for p in problems)
+    binary = tmp_path / "binary.yaml"
+    binary.write_bytes(b"\xff\xfe name")
+    with pytest.raises(BadInput, match="cannot be read as UTF-8"):
+        load_suite(binary)
+    flag = tmp_path / "flag.yaml"
+    flag.write_text(lonely.read_text().replace("seeds: 1", "seeds: true"))
+    assert any(p.split(": ", 1)[1].startswith("seeds") for p in _problems(flag))
+
+
+def test_an_override_of_a_mapping_is_located_at_the_override(suites):
+    problems = _problems(suites("good.yaml", GOOD), ["budget={env_steps: -1}"])
+    assert all(p.startswith("--set budget={env_steps: -1}: budget.") for p in problems), problems

@@ -509,3 +509,13 @@ def test_fatigue_is_off_by_default():
     assert result.figures["human_steps"] > 100
     assert result.workload == [0.0] * 500
     assert set(result.epsilon_now) == {0.1} and set(result.kappa_now) == {0.2}
+
+
+def test_a_delayed_human_already_in_control_keeps_it_without_a_gap():
+    """The reaction delay applies when stepping in from agent control; a human that decides
+    afresh while in control stays in control (back-to-back takeover steps are possible)."""
+    task = TASKS.get("reach-v3")
+    plain = inspect_human(task, {"kappa": 0.0}, "random", None, 1000, seed=0)
+    delayed = inspect_human(task, {"kappa": 0.0, "delay": 1}, "random", None, 1000, seed=0)
+    assert delayed["takeovers"] < delayed["human_steps"] / 3
+    assert delayed["intervention_rate"] > 0.8 * plain["intervention_rate"]

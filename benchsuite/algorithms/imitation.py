@@ -126,16 +126,19 @@ class ImitationLearner(Algorithm):
 
     def collect_demonstrations(self, session, steps: int, refit_every: int | None) -> None:
         """The human in full control for `steps` steps, refitting every `refit_every` rows."""
+        fitted = True
         for done in range(1, steps + 1):
             if not session.running or session.human_steps_left == 0:
                 break
             step = session.step(None)
             self.data.add(step.obs, step.info["behavior_action"], DEMO)
+            fitted = False
             if self.config.demo_until_success and step.info["is_success"]:
                 session.end_episode()
             if refit_every and done % refit_every == 0:
                 self.fit(session)
-        if len(self.data):
+                fitted = True
+        if not fitted:
             self.fit(session)
 
     def policy_state(self) -> dict:

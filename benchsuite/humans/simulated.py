@@ -12,7 +12,8 @@ is issued anyway and counted in `unrealised_mistakes`, so epsilon-hat shows the 
 Takeover dynamics: a takeover lasts at least `takeover_steps`; with `release: after` the human
 then decides afresh, with `release: compliant` it keeps control until the agent's proposals
 were compliant for `release_compliant_steps` steps in a row. `delay` steps pass between the
-decision to step in and the takeover. The defaults (1 step, after, no delay) give a fresh
+decision to step in and the takeover (from agent control; a human already in control that
+decides to keep it simply stays). The defaults (1 step, after, no delay) give a fresh
 decision at every step: exactly eq. 3.
 
 Fatigue (off by default): a workload L in [0, 1] rises by `rate` per human-controlled step and
@@ -80,6 +81,10 @@ class SimulatedHumanConfig(BaseModel):
         return self
 
 
+HUMAN_STREAM = 1
+"""The human's draws come from their own stream of the run's seed, apart from the learner's."""
+
+
 @dataclass(frozen=True)
 class HumanStep:
     """What the human did at one step (SharedControl turns it into the step record)."""
@@ -102,7 +107,7 @@ class SimulatedHuman:
         self.config = config
         self.rule = make_rule(config.rule, config.threshold)
         self.expert = task.make_expert()
-        self.rng = np.random.default_rng(seed)
+        self.rng = np.random.default_rng([seed, HUMAN_STREAM])
         self.workload = 0.0
         self.mistakes = 0
         self.unrealised_mistakes = 0
@@ -150,7 +155,7 @@ class SimulatedHuman:
             self._control_left -= 1
             self._compliant_streak = 0 if agent_violation else self._compliant_streak + 1
             return True, False, False
-        self._in_control = False
+        was_in_control, self._in_control = self._in_control, False
         if self._pending is not None:
             self._pending -= 1
             if self._pending > 0:
@@ -161,7 +166,7 @@ class SimulatedHuman:
         step_in = self.rng.random() < (1.0 - self.kappa_now if agent_violation else cfg.false_alarm)
         if not step_in:
             return False, True, False
-        if cfg.delay > 0:
+        if cfg.delay > 0 and not was_in_control:  # already in control: it simply stays
             self._pending = cfg.delay
             return False, True, True
         self._start_takeover(agent_violation)
@@ -184,7 +189,8 @@ class SimulatedHuman:
         if self.rng.random() >= self.epsilon_now:
             return expert
         self.mistakes += 1
-        for _ in range(self.config.mistake_tries):
+        tries = 1 if self.config.mistake == "noop" else self.config.mistake_tries
+        for _ in range(tries):
             mistake = self._draw_mistake(expert)
             if self.rule.violates(mistake, expert):
                 return mistake
