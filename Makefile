@@ -26,6 +26,7 @@ test-fast: install
 
 smoke: install
 	$(BIN)/benchsuite run suites/smoke.yaml
+	$(BIN)/benchsuite report results/smoke
 
 # Until the suites issue lands: the simulated human on five tasks, measured now: the expert's
 # own skill, and how its intention rule treats stand-in agents.

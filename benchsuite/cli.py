@@ -373,6 +373,52 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 1 if outcome.count("failed") else 0
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from benchsuite.report.leaderboard import (
+        COLUMNS,
+        formatted,
+        leaderboard,
+        load_summaries,
+        shown_columns,
+        to_csv,
+        to_json,
+        to_markdown,
+    )
+    from benchsuite.runner.store import write_text
+
+    results = Path(args.results)
+    summaries = load_summaries(results)
+    rows = leaderboard(summaries, args.vs)
+    seeds = len({s["seed"] for s in summaries})
+    tasks = sorted({s["task"] for s in summaries})
+    title = (
+        f"{results.name}: {len(summaries)} runs, {len(tasks)} tasks ({', '.join(tasks)}), "
+        f"{seeds} seeds; IQM of final success over runs x tasks, 95% stratified bootstrap"
+    )
+    markdown = to_markdown(rows, title)
+    write_text(results / "report.md", markdown)
+    if args.format == "markdown":
+        print(markdown, end="")
+    elif args.format == "csv":
+        print(to_csv(rows), end="")
+    elif args.format == "json":
+        print(to_json(rows))
+    else:
+        table = Table(title=title)
+        keys = shown_columns(rows)
+        for key in keys:
+            table.add_column(
+                COLUMNS.get(key, key), justify="left" if key in ("algorithm", "human") else "right"
+            )
+        for row in rows:
+            table.add_row(*(formatted(row, key) for key in keys))
+        console.print(table)
+        console.print(f"written to {results / 'report.md'}")
+    return 0
+
+
 def cmd_perf(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -484,6 +530,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true", help="redo every run")
     run.add_argument("--retry-failed", action="store_true", help="redo the failed runs")
     run.set_defaults(handler=cmd_run)
+
+    report = commands.add_parser("report", help="the leaderboard of a results folder")
+    report.add_argument("results", help="a suite's results folder, e.g. results/smoke")
+    report.add_argument("--format", choices=("table", "markdown", "csv", "json"), default="table")
+    report.add_argument("--vs", metavar="ALGO", help="add the probability of improvement over ALGO")
+    report.set_defaults(handler=cmd_report)
 
     training = commands.add_parser("train", help="train one algorithm on one task and seed")
     training.add_argument("--task", required=True)

@@ -1,0 +1,1 @@
+"""Results folder -> leaderboard (rliable statistics, rich table, exports)."""

@@ -1,0 +1,138 @@
+"""The leaderboard of a results folder: one row per algorithm (and human, where a suite has
+several), ranked by the IQM of final success over runs x tasks with a 95% stratified
+bootstrap interval, beside the human effort and safety figures."""
+
+import csv
+import io
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from benchsuite.errors import BadInput
+from benchsuite.report.stats import iqm_with_interval, probability_of_improvement
+from benchsuite.runner.store import read_json
+
+COLUMNS = {
+    "algorithm": "algorithm",
+    "human": "human",
+    "iqm_success": "success IQM [95% CI]",
+    "ci_low": "CI low",
+    "ci_high": "CI high",
+    "mean_return": "return",
+    "human_steps": "human steps",
+    "intervention_rate": "psi",
+    "violations_discounted": "S",
+    "bound_held": "eq.7 held",
+    "runs": "runs",
+    "failed": "failed",
+    "wall_s": "wall s",
+}
+
+
+def load_summaries(results: Path) -> list[dict]:
+    if not results.is_dir():
+        raise BadInput(f"{results}: no such results folder")
+    summaries = [read_json(path) for path in sorted(results.glob("*/summary.json"))]
+    summaries = [summary for summary in summaries if summary]
+    if not summaries:
+        raise BadInput(f"{results}: no run summaries (*/summary.json) in this folder")
+    return summaries
+
+
+def score_matrix(runs: list[dict]) -> np.ndarray:
+    """(seeds, tasks) of final success, over the seeds that every task has."""
+    by_task: dict[str, dict[int, float]] = defaultdict(dict)
+    for run in runs:
+        by_task[run["task"]][run["seed"]] = run["final_success"]
+    seeds = sorted(set.intersection(*(set(seeds) for seeds in by_task.values())))
+    return np.array([[by_task[task][seed] for task in sorted(by_task)] for seed in seeds])
+
+
+def _mean(runs: list[dict], key: str) -> float | None:
+    values = [run[key] for run in runs if run.get(key) is not None]
+    return float(np.mean(values)) if values else None
+
+
+def leaderboard(summaries: list[dict], vs: str | None = None) -> list[dict]:
+    several_humans = len({s["human"] for s in summaries if s["human"] is not None}) > 1
+    groups: dict[tuple, list[dict]] = defaultdict(list)
+    for summary in summaries:
+        key = (summary["algorithm"], summary["human"] if several_humans else None)
+        groups[key].append(summary)
+    if vs is not None and vs not in {algorithm for algorithm, _ in groups}:
+        known = ", ".join(sorted({algorithm for algorithm, _ in groups}))
+        raise BadInput(f"--vs {vs}: no such algorithm in these results (known: {known})")
+    matrices, rows = {}, []
+    for (algorithm, human), runs in groups.items():
+        done = [run for run in runs if run["status"] == "done"]
+        row = dict.fromkeys(COLUMNS)
+        row.update(
+            algorithm=algorithm,
+            human=human,
+            runs=len(done),
+            failed=sum(run["status"] == "failed" for run in runs),
+        )
+        if done:
+            matrices[(algorithm, human)] = matrix = score_matrix(done)
+            row["iqm_success"], row["ci_low"], row["ci_high"] = iqm_with_interval(matrix)
+            for key in ("human_steps", "intervention_rate", "violations_discounted", "wall_s"):
+                row[key] = _mean(done, key)
+            row["mean_return"] = _mean(done, "final_return")
+            checked = [run["bound_holds"] for run in done if run["bound_holds"] is not None]
+            row["bound_held"] = float(np.mean(checked)) if checked else None
+        rows.append(row)
+    if vs is not None:
+        for row in rows:
+            key = (row["algorithm"], row["human"])
+            # against vs with the same human, else vs's runs without one
+            base = matrices.get((vs, row["human"]), matrices.get((vs, None)))
+            comparable = key in matrices and base is not None and key[0] != vs
+            if comparable and matrices[key].shape == base.shape:
+                row[f"P(> {vs})"] = probability_of_improvement(matrices[key], base)[0]
+    rows.sort(
+        key=lambda row: -1.0 if row["iqm_success"] is None else row["iqm_success"], reverse=True
+    )
+    return rows
+
+
+def formatted(row: dict, key: str) -> str:
+    value = row.get(key)
+    if value is None:
+        return "-"
+    if key == "iqm_success":
+        return f"{value:.2f} [{row['ci_low']:.2f}, {row['ci_high']:.2f}]"
+    if isinstance(value, float):
+        return f"{value:.0f}" if abs(value) >= 100 else f"{value:.2f}"
+    return str(value)
+
+
+def shown_columns(rows: list[dict]) -> list[str]:
+    extra = [key for key in rows[0] if key.startswith("P(>")]
+    hidden = {"ci_low", "ci_high"} | (set() if any(r["human"] for r in rows) else {"human"})
+    return [key for key in (*COLUMNS, *extra) if key not in hidden]
+
+
+def to_markdown(rows: list[dict], title: str) -> str:
+    keys = shown_columns(rows)
+    lines = [
+        f"# {title}",
+        "",
+        "| " + " | ".join(COLUMNS.get(k, k) for k in keys) + " |",
+        "|" + "---|" * len(keys),
+    ]
+    lines += ["| " + " | ".join(formatted(row, key) for key in keys) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def to_csv(rows: list[dict]) -> str:
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buffer.getvalue()
+
+
+def to_json(rows: list[dict]) -> str:
+    return json.dumps(rows, indent=2, allow_nan=False)

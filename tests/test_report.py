@@ -1,0 +1,86 @@
+"""The leaderboard, recomputed from the summary files with independent arithmetic."""
+
+import json
+
+import numpy as np
+import pytest
+from conftest import run_cli
+from scipy.stats import trim_mean
+
+TASKS = ["reach-v3", "drawer-close-v3", "door-open-v3"]
+SEEDS = [0, 1, 2, 3]
+
+
+@pytest.fixture
+def results(tmp_path):
+    """Two algorithms x 3 tasks x 4 seeds of made-up summaries, and one failed run."""
+    rng = np.random.default_rng(7)
+    folder = tmp_path / "suite"
+    table = {}
+    for algorithm, level in (("pvp", 0.3), ("bc", 0.6)):
+        for task in TASKS:
+            for seed in SEEDS:
+                success = float(np.clip(level + rng.normal(0, 0.25), 0, 1).round(1))
+                summary = {
+                    "run_id": f"{task}.{algorithm}.careful.s{seed}",
+                    "suite": "suite",
+                    "algorithm": algorithm,
+                    "algo": algorithm,
+                    "task": task,
+                    "human": "careful",
+                    "seed": seed,
+                    "status": "done",
+                    "final_success": success,
+                    "final_return": 1000 * success,
+                    "human_steps": int(rng.integers(100, 900)),
+                    "intervention_rate": float(rng.uniform()),
+                    "violations_discounted": float(rng.uniform(0, 3)),
+                    "bound_holds": bool(rng.uniform() < 0.7),
+                    "wall_s": 10.0,
+                }
+                table[(algorithm, task, seed)] = summary
+                (folder / summary["run_id"]).mkdir(parents=True)
+                (folder / summary["run_id"] / "summary.json").write_text(json.dumps(summary))
+    failed = {**summary, "run_id": "broken", "algorithm": "pvp", "status": "failed", "seed": 9}
+    (folder / "broken").mkdir()
+    (folder / "broken" / "summary.json").write_text(json.dumps(failed))
+    return folder, table
+
+
+def _matrix(table, algorithm):
+    return np.array([[table[(algorithm, t, s)]["final_success"] for t in TASKS] for s in SEEDS])
+
+
+def test_the_leaderboard_matches_the_files(results):
+    folder, table = results
+    out = run_cli("report", str(folder), "--format", "json", "--vs", "pvp")
+    assert out.returncode == 0, out.stderr
+    rows = {row["algorithm"]: row for row in json.loads(out.stdout)}
+    for algorithm in ("pvp", "bc"):
+        runs = [v for k, v in table.items() if k[0] == algorithm]
+        row = rows[algorithm]
+        iqm = trim_mean(_matrix(table, algorithm).ravel(), 0.25)
+        assert row["iqm_success"] == pytest.approx(iqm)
+        assert row["ci_low"] <= row["iqm_success"] <= row["ci_high"]
+        assert row["mean_return"] == pytest.approx(np.mean([r["final_return"] for r in runs]))
+        assert row["human_steps"] == pytest.approx(np.mean([r["human_steps"] for r in runs]))
+        assert row["bound_held"] == pytest.approx(np.mean([r["bound_holds"] for r in runs]))
+        assert row["runs"] == 12
+    assert rows["pvp"]["failed"] == 1 and rows["bc"]["failed"] == 0
+    assert list(rows) == sorted(rows, key=lambda a: -rows[a]["iqm_success"])  # ranked
+    # probability of improvement of bc over pvp: per task, the share of (bc, pvp) run pairs
+    # in which bc scores higher (ties count half), averaged over tasks
+    bc, pvp = _matrix(table, "bc"), _matrix(table, "pvp")
+    per_task = [
+        np.mean([(x > y) + 0.5 * (x == y) for x in bc[:, t] for y in pvp[:, t]])
+        for t in range(len(TASKS))
+    ]
+    assert rows["bc"]["P(> pvp)"] == pytest.approx(np.mean(per_task))
+    assert (folder / "report.md").read_text().startswith("# suite: 25 runs")
+
+
+def test_bad_report_input(tmp_path, results):
+    folder, _ = results
+    for args in (["report", str(tmp_path / "nowhere")], ["report", str(folder), "--vs", "dagger"]):
+        out = run_cli(*args)
+        assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr
