@@ -397,7 +397,11 @@ def cmd_report(args: argparse.Namespace) -> int:
         f"{results.name}: {len(summaries)} runs, {len(tasks)} tasks ({', '.join(tasks)}), "
         f"{seeds} seeds; IQM of final success over runs x tasks, 95% stratified bootstrap"
     )
+    from benchsuite.report.plots import write_plots
+
+    plots = write_plots(results, summaries)
     markdown = to_markdown(rows, title)
+    markdown += "\n" + "".join(f"![{p.stem}]({p.name})\n" for p in plots)
     write_text(results / "report.md", markdown)
     if args.format == "markdown":
         print(markdown, end="")
@@ -415,7 +419,9 @@ def cmd_report(args: argparse.Namespace) -> int:
         for row in rows:
             table.add_row(*(formatted(row, key) for key in keys))
         console.print(table)
-        console.print(f"written to {results / 'report.md'}")
+        console.print(
+            f"written to {results / 'report.md'}, plots: " + ", ".join(p.name for p in plots)
+        )
     return 0
 
 

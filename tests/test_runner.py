@@ -123,6 +123,11 @@ def test_a_suite_runs_on_two_workers_writes_its_files_and_resumes(tmp_path):
     assert stamps == {run.name: (run / "summary.json").stat().st_mtime_ns for run in runs}
     dry = run_cli("run", str(path), "--results", str(results), "--dry-run", "--force")
     assert dry.returncode == 0 and "6 to run" in dry.stdout
+    report = run_cli("report", str(results / "t"))
+    assert report.returncode == 0, report.stderr
+    for plot in ("success_curve", "return_curve", "success_vs_human_steps"):
+        assert (results / "t" / f"{plot}.png").stat().st_size > 10_000
+    assert "success_curve.png" in (results / "t" / "report.md").read_text()
 
 
 def test_a_failing_run_is_saved_as_failed_and_the_others_complete(tmp_path):
