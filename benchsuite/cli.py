@@ -378,6 +378,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     from benchsuite.report.leaderboard import (
         COLUMNS,
+        compare_to_baseline,
         formatted,
         leaderboard,
         load_summaries,
@@ -391,6 +392,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     results = Path(args.results)
     summaries = load_summaries(results)
     rows = leaderboard(summaries, args.vs)
+    if args.baseline:
+        compare_to_baseline(rows, leaderboard(load_summaries(Path(args.baseline))))
     seeds = len({s["seed"] for s in summaries})
     tasks = sorted({s["task"] for s in summaries})
     title = (
@@ -419,6 +422,12 @@ def cmd_report(args: argparse.Namespace) -> int:
         for row in rows:
             table.add_row(*(formatted(row, key) for key in keys))
         console.print(table)
+        below = [row["algorithm"] for row in rows if row.get("below_baseline")]
+        if below:
+            console.print(
+                "[bold red]below the baseline[/] (the new 95% interval lies entirely under the "
+                f"baseline's): {', '.join(below)}"
+            )
         console.print(
             f"written to {results / 'report.md'}, plots: " + ", ".join(p.name for p in plots)
         )
@@ -541,6 +550,11 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("results", help="a suite's results folder, e.g. results/smoke")
     report.add_argument("--format", choices=("table", "markdown", "csv", "json"), default="table")
     report.add_argument("--vs", metavar="ALGO", help="add the probability of improvement over ALGO")
+    report.add_argument(
+        "--baseline",
+        metavar="DIR",
+        help="a baseline results folder: its intervals beside the new ones",
+    )
     report.set_defaults(handler=cmd_report)
 
     training = commands.add_parser("train", help="train one algorithm on one task and seed")

@@ -84,3 +84,23 @@ def test_bad_report_input(tmp_path, results):
     for args in (["report", str(tmp_path / "nowhere")], ["report", str(folder), "--vs", "dagger"]):
         out = run_cli(*args)
         assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr
+
+
+def test_a_result_entirely_below_its_baseline_is_flagged(tmp_path, results):
+    folder, _ = results
+    worse = tmp_path / "worse"
+    for summary_file in folder.glob("*/summary.json"):
+        summary = json.loads(summary_file.read_text())
+        if summary["algorithm"] == "bc":
+            summary["final_success"] = 0.0
+        (worse / summary_file.parent.name).mkdir(parents=True)
+        (worse / summary_file.parent.name / "summary.json").write_text(json.dumps(summary))
+    out = run_cli("report", str(worse), "--format", "json", "--baseline", str(folder))
+    assert out.returncode == 0, out.stderr
+    rows = {row["algorithm"]: row for row in json.loads(out.stdout)}
+    assert rows["bc"]["below_baseline"] is True
+    assert rows["pvp"]["below_baseline"] is False
+    table = run_cli("report", str(worse), "--baseline", str(folder))
+    assert (
+        "below the baseline" in table.stdout and "bc" in table.stdout.split("below the baseline")[1]
+    )

@@ -97,19 +97,34 @@ def leaderboard(summaries: list[dict], vs: str | None = None) -> list[dict]:
     return rows
 
 
+def compare_to_baseline(rows: list[dict], baseline: list[dict]) -> None:
+    """Adds the baseline's IQM interval to each row, and flags a row whose new interval lies
+    entirely below the baseline's (`below_baseline`)."""
+    before = {(row["algorithm"], row["human"]): row for row in baseline}
+    for row in rows:
+        old = before.get((row["algorithm"], row["human"]))
+        if old is None or old["iqm_success"] is None or row["iqm_success"] is None:
+            row["baseline"], row["below_baseline"] = None, None
+            continue
+        row["baseline"] = f"{old['iqm_success']:.2f} [{old['ci_low']:.2f}, {old['ci_high']:.2f}]"
+        row["below_baseline"] = row["ci_high"] < old["ci_low"]
+
+
 def formatted(row: dict, key: str) -> str:
     value = row.get(key)
     if value is None:
         return "-"
     if key == "iqm_success":
         return f"{value:.2f} [{row['ci_low']:.2f}, {row['ci_high']:.2f}]"
+    if key == "below_baseline":
+        return "BELOW" if value else "ok"
     if isinstance(value, float):
         return f"{value:.0f}" if abs(value) >= 100 else f"{value:.2f}"
     return str(value)
 
 
 def shown_columns(rows: list[dict]) -> list[str]:
-    extra = [key for key in rows[0] if key.startswith("P(>")]
+    extra = [key for key in rows[0] if key.startswith("P(>") or key.endswith("baseline")]
     hidden = {"ci_low", "ci_high"} | (set() if any(r["human"] for r in rows) else {"human"})
     return [key for key in (*COLUMNS, *extra) if key not in hidden]
 
