@@ -318,11 +318,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     from benchsuite.config import load_suite
     from benchsuite.runner.display import RunDisplay
-    from benchsuite.runner.execute import execute, status_of, to_execute
+    from benchsuite.runner.execute import execute, execute_on_ray, status_of, to_execute
     from benchsuite.runner.plan import plan
 
+    if args.address and args.executor != "ray":
+        raise BadInput("--address names a Ray cluster: use it with --executor ray")
     suite = load_suite(args.suite, args.set)
-    results = Path(args.results) / suite.name
+    results = Path(args.results).resolve() / suite.name
     runs = plan(suite)
     chosen = to_execute(runs, results, args.force, args.retry_failed)
     if args.dry_run:
@@ -352,17 +354,23 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     if not chosen:
         return 0
-    with multiprocessing.get_context("spawn").Manager() as manager:
-        updates = manager.Queue()
-        with RunDisplay(console, chosen, updates) as display:
-            outcome = execute(
-                chosen,
-                results,
-                workers,
-                sys.argv,
-                on_finish=display.finished,
-                progress_queue=updates,
+    if args.executor == "ray":
+        with RunDisplay(console, chosen, updates=None) as display:
+            outcome = execute_on_ray(
+                chosen, results, sys.argv, args.address, workers, on_finish=display.finished
             )
+    else:
+        with multiprocessing.get_context("spawn").Manager() as manager:
+            updates = manager.Queue()
+            with RunDisplay(console, chosen, updates) as display:
+                outcome = execute(
+                    chosen,
+                    results,
+                    workers,
+                    sys.argv,
+                    on_finish=display.finished,
+                    progress_queue=updates,
+                )
     console.print(
         f"done {outcome.count('done')}, failed {outcome.count('failed')}, "
         f"claimed by another command {outcome.count('claimed')}"
@@ -538,7 +546,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="local worker processes (default: the number of cores)",
     )
-    run.add_argument("--executor", choices=("local",), default="local")
+    run.add_argument("--executor", choices=("local", "ray"), default="local")
+    run.add_argument("--address", help="an existing Ray cluster (with --executor ray)")
     run.add_argument("--results", default="results")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     run.add_argument("--dry-run", action="store_true", help="print the plan, run nothing")

@@ -219,7 +219,22 @@ def test_two_commands_on_one_results_folder_train_each_run_once(tmp_path):
     assert all(json.loads(p.read_text())["status"] == "done" for p in summaries)
 
 
-@pytest.mark.parametrize("bad", ["--workers 0", "--executor ray"])
+def test_the_ray_executor_runs_the_same_runs_on_a_real_local_ray(tmp_path):
+    path = _suite(tmp_path, "pvp: {algo: pvp}\nexpert: {algo: expert}\n")
+    results = tmp_path / "results"
+    outcome = _run(path, results, "--executor", "ray")
+    assert outcome.returncode == 0, outcome.stdout + outcome.stderr
+    runs = list((results / "t").iterdir())
+    assert len(runs) == 6
+    assert all(json.loads((r / "summary.json").read_text())["status"] == "done" for r in runs)
+    pids = {json.loads((r / "repro.json").read_text())["pid"] for r in runs}
+    assert len(pids) >= 2  # Ray worker processes, not the command's own
+    local = tmp_path / "local"
+    assert _run(path, local).returncode == 0
+    assert sorted(p.name for p in runs) == sorted(p.name for p in (local / "t").iterdir())
+
+
+@pytest.mark.parametrize("bad", ["--workers 0", "--executor dask", "--address auto"])
 def test_bad_run_flags(tmp_path, bad):
     path = _suite(tmp_path, "pvp: {algo: pvp}\n")
     outcome = run_cli("run", str(path), *bad.split())

@@ -47,7 +47,7 @@ class RunDisplay:
         self.progress.console.print(f"[{style}]{status}[/] {run.run_id}{shown}", highlight=False)
 
     def _listen(self) -> None:
-        while not self._stop.is_set():
+        while self.updates is not None and not self._stop.is_set():
             try:
                 run_id, env_steps, success = self.updates.get(timeout=0.2)
             except (queue_module.Empty, EOFError, OSError):

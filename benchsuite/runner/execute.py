@@ -178,6 +178,7 @@ def repro(command: list[str]) -> dict:
         "python": platform.python_version(),
         "cpu": _cpu_name(),
         "host": platform.node(),
+        "pid": os.getpid(),
         "command": command,
         "torch_threads": 1,
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -243,3 +244,50 @@ def execute(
             if on_finish:
                 on_finish(run, summary)
     return outcome
+
+
+def execute_on_ray(
+    runs: list[RunSpec],
+    results: Path,
+    command: list[str],
+    address: str | None,
+    workers: int,
+    on_finish=None,
+) -> Outcome:
+    """The same runs as Ray tasks (one CPU and one torch thread each), on a local Ray started
+    for the command (`address` None, `workers` CPUs) or on an existing cluster (`address`,
+    for example "auto" on a cluster's head node or "ray://HEAD:10001"). The results folder
+    must be shared by every node."""
+    import ray
+
+    if address is None:
+        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    else:
+        ray.init(address=address, log_to_driver=False)
+    try:
+        remote = ray.remote(num_cpus=1)(_ray_run)
+        pending = {
+            remote.remote(
+                run.as_dict(), str(results / run.run_id), command, status_of(results / run.run_id)
+            ): run
+            for run in runs
+        }
+        outcome = Outcome()
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            run = pending.pop(ready[0])
+            try:
+                summary = ray.get(ready[0])
+            except Exception as error:
+                summary = {"run_id": run.run_id, "status": "failed", "error": repr(error)}
+            outcome.summaries.append(summary)
+            if on_finish:
+                on_finish(run, summary)
+        return outcome
+    finally:
+        ray.shutdown()
+
+
+def _ray_run(spec: dict, run_dir: str, command: list[str], planned_status: str) -> dict:
+    os.environ["OMP_NUM_THREADS"] = "1"
+    return execute_run(spec, run_dir, command, planned_status)
