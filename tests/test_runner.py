@@ -85,6 +85,22 @@ def test_plan_ids_are_stable_across_processes_and_hash_only_what_matters(tmp_pat
     assert not set(longer) & set(renamed)
 
 
+def _command(path: Path, results: Path, *extra: str) -> list[str]:
+    """`benchsuite run` on one worker, as a command line for subprocess."""
+    return [
+        sys.executable,
+        "-m",
+        "benchsuite.cli",
+        "run",
+        str(path),
+        "--results",
+        str(results),
+        "--workers",
+        "1",
+        *extra,
+    ]
+
+
 def _run(path: Path, results: Path, *extra: str) -> subprocess.CompletedProcess:
     return run_cli("run", str(path), "--results", str(results), "--workers", "2", *extra)
 
@@ -151,21 +167,9 @@ def test_a_failing_run_is_saved_as_failed_and_the_others_complete(tmp_path):
 def test_killing_the_command_loses_no_finished_run(tmp_path):
     path = _suite(tmp_path, "pvp: {algo: pvp}\nexpert: {algo: expert}\n")
     results = tmp_path / "results"
-    command = [
-        sys.executable,
-        "-m",
-        "benchsuite.cli",
-        "run",
-        str(path),
-        "--results",
-        str(results),
-        "--workers",
-        "1",
-        "--set",
-        "budget.env_steps=1500",
-        "--set",
-        "budget.eval_every=500",
-    ]
+    command = _command(
+        path, results, "--set", "budget.env_steps=1500", "--set", "budget.eval_every=500"
+    )
     process = subprocess.Popen(
         command,
         stdout=subprocess.DEVNULL,
@@ -197,17 +201,7 @@ def test_killing_the_command_loses_no_finished_run(tmp_path):
 def test_two_commands_on_one_results_folder_train_each_run_once(tmp_path):
     path = _suite(tmp_path, "pvp: {algo: pvp}\nexpert: {algo: expert}\n")
     results = tmp_path / "results"
-    command = [
-        sys.executable,
-        "-m",
-        "benchsuite.cli",
-        "run",
-        str(path),
-        "--results",
-        str(results),
-        "--workers",
-        "1",
-    ]
+    command = _command(path, results)
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     both = [subprocess.Popen(command, stdout=subprocess.PIPE, text=True, env=env) for _ in "ab"]
     outputs = [" ".join(process.communicate(timeout=600)[0].split()) for process in both]

@@ -27,7 +27,24 @@ from benchsuite.runner.plan import RunSpec
 from benchsuite.runner.store import Claim, read_json, write_csv, write_json, write_yaml
 from benchsuite.training import Budget, train
 
-FINISHED = ("done", "pruned")
+SUMMARY_FIGURES = (
+    "env_steps",
+    "final_success",
+    "best_success",
+    "final_return",
+    "human_steps",
+    "takeovers",
+    "intervention_rate",
+    "epsilon_hat",
+    "kappa_hat",
+    "kappa_joint_hat",
+    "violations_discounted",
+    "bound",
+    "bound_holds",
+    "wall_s",
+    "env_steps_per_s",
+)
+"""The figures of summary.json (null where they do not apply or the run failed)."""
 PACKAGES = (
     "benchsuite",
     "torch",
@@ -113,25 +130,7 @@ def _summary(spec: dict, status: str, result=None, error: str | None = None) -> 
         "seed": spec["seed"],
         "status": status,
     }
-    figures = dict.fromkeys(
-        (
-            "env_steps",
-            "final_success",
-            "best_success",
-            "final_return",
-            "human_steps",
-            "takeovers",
-            "intervention_rate",
-            "epsilon_hat",
-            "kappa_hat",
-            "kappa_joint_hat",
-            "violations_discounted",
-            "bound",
-            "bound_holds",
-            "wall_s",
-            "env_steps_per_s",
-        )
-    )
+    figures = dict.fromkeys(SUMMARY_FIGURES)
     if result is not None:
         compliance = result.compliance or {}
         figures.update({key: compliance.get(key) for key in figures if key in compliance})
@@ -205,6 +204,16 @@ def _worker_init() -> None:
 class Outcome:
     summaries: list[dict] = field(default_factory=list)
 
+    def add(self, run: RunSpec, fetch: Callable[[], dict], on_finish=None) -> None:
+        """Records the summary that `fetch` returns; a worker that died counts as failed."""
+        try:
+            summary = fetch()
+        except Exception as error:
+            summary = {"run_id": run.run_id, "status": "failed", "error": repr(error)}
+        self.summaries.append(summary)
+        if on_finish:
+            on_finish(run, summary)
+
     def count(self, status: str) -> int:
         return sum(summary["status"] == status for summary in self.summaries)
 
@@ -235,14 +244,7 @@ def execute(
             )
             futures[future] = run
         for future in as_completed(futures):
-            run = futures[future]
-            try:
-                summary = future.result()
-            except Exception as error:
-                summary = {"run_id": run.run_id, "status": "failed", "error": repr(error)}
-            outcome.summaries.append(summary)
-            if on_finish:
-                on_finish(run, summary)
+            outcome.add(futures[future], future.result, on_finish)
     return outcome
 
 
@@ -274,15 +276,8 @@ def execute_on_ray(
         }
         outcome = Outcome()
         while pending:
-            ready, _ = ray.wait(list(pending), num_returns=1)
-            run = pending.pop(ready[0])
-            try:
-                summary = ray.get(ready[0])
-            except Exception as error:
-                summary = {"run_id": run.run_id, "status": "failed", "error": repr(error)}
-            outcome.summaries.append(summary)
-            if on_finish:
-                on_finish(run, summary)
+            (ready,), _ = ray.wait(list(pending), num_returns=1)
+            outcome.add(pending.pop(ready), lambda ref=ready: ray.get(ref), on_finish)
         return outcome
     finally:
         ray.shutdown()
