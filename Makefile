@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 export OMP_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
-.PHONY: install test test-fast smoke bench perf lint experts
+.PHONY: install test test-fast smoke bench study perf lint experts
 
 install: $(STAMP)
 
@@ -28,12 +28,15 @@ smoke: install
 	$(BIN)/benchsuite run suites/smoke.yaml
 	$(BIN)/benchsuite report results/smoke
 
-# Until the suites issue lands: the simulated human on five tasks, measured now: the expert's
-# own skill, and how its intention rule treats stand-in agents.
-BENCH_TASKS := reach-v3 drawer-close-v3 button-press-topdown-v3 door-open-v3 pick-place-v3
+# The benchmark: suites/bench.yaml on local worker processes (resumable: a second `make bench`
+# skips the finished runs), then its leaderboard beside the committed baseline, and the plots.
 bench: install
-	$(BIN)/benchsuite experts --tasks $(BENCH_TASKS) --episodes 10
-	$(BIN)/benchsuite human calibrate --tasks $(BENCH_TASKS) --steps 1000
+	$(BIN)/benchsuite run suites/bench.yaml; status=$$?; \
+	$(BIN)/benchsuite report results/bench --baseline baselines/bench && exit $$status
+
+# The shipped Optuna study of the human:agent ratio (resumable; storage results/studies/).
+study: install
+	$(BIN)/benchsuite study run suites/ratio-study.yaml --workers 2
 
 # Training speed of PVP-TD3 against stock SB3 TD3 in one invocation; writes results/perf.json.
 perf: install

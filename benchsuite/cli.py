@@ -473,6 +473,73 @@ def cmd_perf(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_study_run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from benchsuite.studies.driver import run_study
+    from benchsuite.studies.output import trials_table, write_plots
+
+    results = Path(args.results).resolve()
+    console.print(f"study {args.study}: {args.workers} worker(s)")
+    study, spec, storage, failed = run_study(
+        Path(args.study), args.set, results, args.storage, args.n_trials, args.workers, sys.argv
+    )
+    console.print(trials_table(study, spec))
+    _print_study_state(study, storage)
+    plots = write_plots(study, spec, results / "studies" / study.study_name)
+    if plots:
+        console.print("plots: " + ", ".join(str(path) for path in plots), highlight=False)
+    console.print(
+        f"runs in {results / study.study_name} (benchsuite report {results / study.study_name}); "
+        f"storage {storage} (optuna-dashboard {storage})",
+        highlight=False,
+    )
+    return 1 if failed else 0
+
+
+def cmd_study_show(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from benchsuite.studies.config import load_study
+    from benchsuite.studies.driver import load_existing, storage_for
+    from benchsuite.studies.output import study_state, trials_table
+
+    suite, spec = load_study(args.study, args.set)
+    storage, name = storage_for(suite.name, Path(args.results).resolve(), args.storage)
+    study = load_existing(suite.name, storage)
+    if args.json:
+        print(json.dumps(study_state(study, name), indent=2))
+        return 0
+    console.print(trials_table(study, spec))
+    _print_study_state(study, name)
+    return 0
+
+
+def _print_study_state(study, storage: str) -> None:
+    from benchsuite.studies.output import study_state
+
+    state = study_state(study, storage)
+    console.print(
+        f"{state['n_complete']} complete, {state['n_pruned']} pruned, {state['n_failed']} "
+        f"failed, {state['n_running']} running",
+        highlight=False,
+    )
+    if state["best_values"] is None:
+        return
+    if len(state["directions"]) > 1:
+        console.print(f"Pareto front ({len(state['best_trials'])} trials):", highlight=False)
+        for number, params, values in zip(
+            state["best_trials"], state["best_params"], state["best_values"], strict=True
+        ):
+            console.print(f"  trial {number}: {params} -> {values}", highlight=False)
+    else:
+        console.print(
+            f"best: trial {state['best_trials'][0]}: {state['best_params']} -> "
+            f"{state['best_values']}",
+            highlight=False,
+        )
+
+
 def _positive_int(text: str) -> int:
     value = int(text)
     if value < 1:
@@ -565,6 +632,29 @@ def build_parser() -> argparse.ArgumentParser:
         help="a baseline results folder: its intervals beside the new ones",
     )
     report.set_defaults(handler=cmd_report)
+
+    study = commands.add_parser("study", help="Optuna studies").add_subparsers(
+        dest="study_command", required=True, metavar="COMMAND"
+    )
+    study_run = study.add_parser("run", help="run or resume a study (STUDY.yaml)")
+    study_show = study.add_parser("show", help="the state of a study; runs nothing")
+    for sub in (study_run, study_show):
+        sub.add_argument("study")
+        sub.add_argument(
+            "--storage", help="an SQLAlchemy URL or journal:PATH (default: RESULTS/studies/NAME.db)"
+        )
+        sub.add_argument("--results", default="results")
+        sub.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    study_run.add_argument(
+        "--n-trials",
+        type=_positive_int,
+        default=None,
+        help="run until the study holds N finished trials in all (default: the file's n_trials)",
+    )
+    study_run.add_argument("--workers", type=_positive_int, default=1, help="worker processes")
+    study_run.set_defaults(handler=cmd_study_run)
+    study_show.add_argument("--json", action="store_true")
+    study_show.set_defaults(handler=cmd_study_show)
 
     training = commands.add_parser("train", help="train one algorithm on one task and seed")
     training.add_argument("--task", required=True)

@@ -92,7 +92,13 @@ class Suite(BaseModel):
 
 def load_suite(path: Path | str, overrides: list[str] = ()) -> Suite:
     """Reads, merges (`extends:`), overrides (`--set KEY=VALUE`) and validates a suite."""
-    path = Path(path)
+    data, lines = read_suite_file(Path(path), overrides)
+    return validate_suite(data, Path(path), lines)
+
+
+def read_suite_file(path: Path, overrides: list[str] = ()) -> tuple[dict, dict[tuple, str]]:
+    """The file's data with its `extends:` base merged in and the overrides applied, and
+    where each key path is written ('FILE:LINE', or '--set KEY=VALUE')."""
     data, lines = _read_with_extends(path)
     for override in overrides:
         key, value = _parse_override(override)
@@ -100,7 +106,7 @@ def load_suite(path: Path | str, overrides: list[str] = ()) -> Suite:
         for located in [loc for loc in lines if loc[: len(key)] == tuple(key)]:
             del lines[located]  # the file's lines no longer hold what is under this key
         lines[tuple(key)] = f"--set {override}"
-    return validate_suite(data, path, lines)
+    return data, lines
 
 
 def validate_suite(data: dict, path: Path, lines: dict[tuple, Any] | None = None) -> Suite:
@@ -202,8 +208,20 @@ def _data_path(loc: tuple, model) -> tuple:
         if isinstance(part, str) and part not in _field_names(options) and _is_tag(part, options):
             continue
         path.append(part)
-        current = _field_annotation(options, part)
+        if isinstance(part, str) and part in _field_names(options):
+            current = _field_annotation(options, part)
+        else:
+            current = _item_annotation(current)
     return tuple(path)
+
+
+def _item_annotation(annotation):
+    """What a key of a dict (or an index of a list) holds: dict[str, X] and list[X] give X."""
+    for arg in (annotation, *typing.get_args(annotation)):
+        origin = typing.get_origin(arg)
+        if origin in (dict, list):
+            return typing.get_args(arg)[-1]
+    return None
 
 
 def _keys_at(model, loc: tuple) -> list[str]:

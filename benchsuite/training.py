@@ -4,7 +4,7 @@ the budget, periodic evaluation of the agent alone on the fixed goals, and the r
 Algorithms drive the session; the session never calls into the algorithm except its policy
 (for evaluation) and `curve_extras` (figures for the curve):
 
-    session = Session(task, human, budget, seed, algorithm, on_progress)
+    session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation)
     algorithm.learn(session)        # loops `while session.running: session.step(action)`
     result = session.result()
 """
@@ -70,7 +70,16 @@ class EndOnSuccess(gym.Wrapper):
 
 
 class Session:
-    def __init__(self, task: Task, human, budget: Budget, seed: int, algorithm, on_progress=None):
+    def __init__(
+        self,
+        task: Task,
+        human,
+        budget: Budget,
+        seed: int,
+        algorithm,
+        on_progress=None,
+        on_evaluation=None,
+    ):
         self.task = task
         self.budget = budget
         self.algorithm = algorithm
@@ -81,6 +90,7 @@ class Session:
         self.env = SharedControl(env, human, budget.human_steps) if human is not None else env
         self.human = human
         self.on_progress = on_progress  # called as (env steps, last success) now and then
+        self.on_evaluation = on_evaluation  # called with each new point of the curve
         self.env_steps = 0
         self.curve: list[dict] = []
         self.train_log: list[dict] = []
@@ -181,6 +191,8 @@ class Session:
             }
         )
         self._last_point = (self.env_steps, human_steps)
+        if self.on_evaluation is not None:
+            self.on_evaluation(self.curve[-1])
 
     def result(self, gamma: float = 0.99) -> RunResult:
         """The run's figures; evaluates the final policy first."""
@@ -206,9 +218,11 @@ def train(
     seed: int,
     gamma: float = 0.99,
     on_progress=None,
+    on_evaluation=None,
 ):
     """Trains one algorithm with one human on one task and seed: (algorithm, RunResult).
-    Seeds torch, numpy's global generator and the env; one torch thread."""
+    Seeds torch, numpy's global generator and the env; one torch thread. `on_evaluation`
+    sees each point of the curve as it is made (and may stop the run by raising)."""
     torch.set_num_threads(1)
     torch.manual_seed(seed)
     np.random.seed(seed)
@@ -217,6 +231,6 @@ def train(
     env.close()
     uses_human = algorithm_class(algorithm_spec).uses_human
     human = make_human(human_spec or {}, task, seed) if uses_human else None
-    session = Session(task, human, budget, seed, algorithm, on_progress)
+    session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation)
     algorithm.learn(session)
     return algorithm, session.result(gamma)

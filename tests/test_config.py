@@ -150,8 +150,13 @@ def test_validate_exit_codes(suites):
     assert "seeds" in bad.stderr and "budget: missing (required)" in bad.stderr
 
 
-@pytest.mark.parametrize("path", sorted(SUITES.glob("*.yaml")), ids=lambda p: p.name)
+@pytest.mark.parametrize(
+    "path",
+    sorted(p for p in SUITES.glob("*.yaml") if not p.name.endswith("-study.yaml")),
+    ids=lambda p: p.name,
+)
 def test_every_shipped_suite_is_valid(path):
+    """(Study files, *-study.yaml, are suites with a study: section: tests/test_study.py.)"""
     assert run_count(load_suite(path)) > 0
 
 

@@ -54,3 +54,17 @@ def test_pvp_learns_reach_while_the_human_steps_back(case):
     assert curve[-1]["success"] >= 0.8, curve
     first_fifth, last_fifth = curve[1]["intervention_rate"], curve[-1]["intervention_rate"]
     assert last_fifth <= first_fifth / 2, curve
+
+
+@pytest.mark.parametrize("task", ["window-open-v3", "button-press-topdown-v3"])
+def test_pvp_with_the_bc_term_learns_other_tasks_while_the_human_steps_back(task):
+    """The suites' PVP backbone (the reference code's BC term on the human samples, bc_coef 20;
+    the paper's form does not learn these tasks within this budget: docs/algorithms.md) with
+    the default human: the human's share of steps in the last fifth of training is at most
+    half that of the first fifth, and the final success is at least 0.8."""
+    budget = Budget(env_steps=10_000, eval_every=2_000, eval_episodes=10, end_on_success=True)
+    _, result = train(TASKS.get(task), {"algo": "pvp", "bc_coef": 20.0}, {}, budget, seed=0)
+    curve = result.curve
+    first_fifth, last_fifth = curve[1]["intervention_rate"], curve[-1]["intervention_rate"]
+    assert last_fifth <= first_fifth / 2, curve
+    assert curve[-1]["success"] >= 0.8, curve

@@ -394,6 +394,31 @@ def test_update_logs_the_share_of_the_batch_split():
     assert algo.curve_extras() == {"ratio": 1.0}
 
 
+def test_the_bc_term_is_the_mean_squared_error_to_the_human_actions_on_the_human_rows():
+    batch = {"behavior_action": torch.tensor([[0.8, 0.0], [-0.2, 1.0], [0.3, 0.3]])}
+    actions = torch.tensor([[0.5, 0.4], [-0.2, 0.0]])  # the actor's, on the 2 human rows
+    # row errors: (0.3^2 + 0.4^2) / 2 = 0.125 and (0 + 1) / 2 = 0.5; the agent row is left out
+    assert float(PVP.bc_loss(actions, batch, 2, None)) == pytest.approx(0.3125)
+    weights = torch.tensor([2.0, 1.0, 0.5])
+    assert float(PVP.bc_loss(actions, batch, 2, weights)) == pytest.approx((0.25 + 0.5) / 2)
+
+
+def test_bc_coef_pulls_the_actor_to_the_human_actions_and_logs_its_loss():
+    def human_error(algo):  # the human rows hold behaviour action -0.5
+        obs = algo.human_buffer.sample(200, torch.Generator().manual_seed(1))["obs"]
+        return float(((algo.actor(obs) + 0.5) ** 2).mean())
+
+    plain = _filled(_pvp(learning_rate=1e-3), 200, 200)
+    assert plain.update(0.0) and plain.update(0.0)
+    assert plain._flush_stats()["bc_loss"] is None  # bc_coef 0: no BC term, no figure
+    algo = _filled(_pvp(learning_rate=1e-3, bc_coef=100.0), 200, 200)
+    before = human_error(algo)
+    for _ in range(100):
+        assert algo.update(0.0)
+    assert human_error(algo) < before / 4
+    assert algo._flush_stats()["bc_loss"] >= 0.0
+
+
 # --------------------------------------------------------------------------- on reach-v3
 def _session(task, algo, steps: int, seed: int = 0) -> Session:
     human = make_human({"model": "simulated"}, task, seed)

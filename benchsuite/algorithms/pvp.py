@@ -8,14 +8,18 @@ buffer; both the agent's proposal a_n and the executed action a_b are stored. Pe
     td       = 0.5 * mean_batch[ w * (1 - takeover_start) * (Q_j(s, a_b) - target)^2 ]
     proxy    = mean_batch[ w * I * ((Q_j(s, a_b) - 1)^2 + (Q_j(s, a_n) + 1)^2) ]
     critic   = sum_j (td + proxy_coef * proxy)
-    actor    = -mean_batch Q_1(s, pi(s)), every `policy_delay` updates, then Polyak (tau) targets
+    actor    = -mean_batch Q_1(s, pi(s)) + bc_coef * mean_human ||pi(s) - a_b||^2 / dim(a),
+               every `policy_delay` updates, then Polyak (tau) targets
 
 with I the per-sample intervention mask (PVP4Real's form; the first release averaged the
 proxy term over the whole batch times the intervention fraction) and w the per-sample weight
-(1, except with `apply: loss`). Batches: when both buffers hold more than a batch, the human
-share of the batch is r / (1 + r) for the ratio r in force (1 for `pvp`: 50/50); when only one
-does, the whole batch comes from it; when neither does, the update is skipped. With
-`apply: loss` batches stay 50/50 and human samples weigh 2r / (1 + r), agent samples 2 / (1 + r).
+(1, except with `apply: loss`). The BC term on the human rows is the reference code's
+`add_bc_loss` / `bc_loss_weight` option, off by default (`bc_coef: 0`, the paper's PVP); the
+shipped Meta-World suites turn it on (see docs/algorithms.md, "Learning"). Batches: when both
+buffers hold more than a batch, the human share of the batch is r / (1 + r) for the ratio r
+in force (1 for `pvp`: 50/50); when only one does, the whole batch comes from it; when
+neither does, the update is skipped. With `apply: loss` batches stay 50/50 and human samples
+weigh 2r / (1 + r), agent samples 2 / (1 + r).
 
 Why a lean TD3 core and not a subclass of SB3's TD3: one update here runs a second critic
 pass (Q of the proposals), two buffers and per-sample masks; SB3's training loop pays per
@@ -37,7 +41,7 @@ from benchsuite.algorithms.networks import TwinCritic, mlp_policy
 from benchsuite.algorithms.ratios import FixedRatio, Ratio, RatioConfig
 from benchsuite.registry import ALGORITHMS
 
-LOG_FIELDS = ("human_share", "q_human", "q_agent", "td_loss", "proxy_loss", "ratio")
+LOG_FIELDS = ("human_share", "q_human", "q_agent", "td_loss", "proxy_loss", "bc_loss", "ratio")
 
 
 class PVPConfig(AlgorithmConfig):
@@ -57,6 +61,9 @@ class PVPConfig(AlgorithmConfig):
     gradient_steps: int = Field(1, ge=1, description="updates per env step")
     action_reg: float = Field(
         1e-3, ge=0.0, description="penalty on the actor's pre-tanh output (0: the reference)"
+    )
+    bc_coef: float = Field(
+        0.0, ge=0.0, description="weight of the actor's BC term on human samples (0: the paper)"
     )
     log_every: int = Field(100, ge=1, description="updates per row of the training log")
 
@@ -191,10 +198,15 @@ class PVP(Algorithm):
         critic_loss.backward()
         self.critic_optimizer.step()
         self.updates += 1
+        bc = torch.tensor(float("nan"))
         if self.updates % cfg.policy_delay == 0:
             pre_tanh = self.actor[:-1](batch["obs"])
             actor_loss = -self.critic.q1(batch["obs"], torch.tanh(pre_tanh)).mean()
             actor_loss = actor_loss + cfg.action_reg * (pre_tanh**2).mean()
+            if cfg.bc_coef and n_human:
+                bc = self.bc_loss(torch.tanh(pre_tanh[:n_human]), batch, n_human, weights)
+                actor_loss = actor_loss + cfg.bc_coef * bc
+                bc = bc.detach()
             self.actor_optimizer.zero_grad(set_to_none=True)
             actor_loss.backward()
             self.actor_optimizer.step()
@@ -207,7 +219,7 @@ class PVP(Algorithm):
             share = float(weights[:n_human].sum() / weights.sum())
         row = (self.updates - 1) % cfg.log_every
         self._stats[row] = torch.stack(
-            [torch.tensor(share), q_human, q_agent, td, proxy, torch.tensor(ratio)]
+            [torch.tensor(share), q_human, q_agent, td, proxy, bc, torch.tensor(ratio)]
         )
         return True
 
@@ -245,11 +257,19 @@ class PVP(Algorithm):
         q_agent = q_novice[0].mean().detach() if n_human else nan
         return loss, td.detach(), proxy.detach(), q_human, q_agent
 
+    @staticmethod
+    def bc_loss(actions: torch.Tensor, batch: dict, n_human: int, weights: torch.Tensor | None):
+        """Mean squared error of the actor's actions to the human's on the human rows."""
+        errors = ((actions - batch["behavior_action"][:n_human]) ** 2).mean(dim=1)
+        if weights is not None:
+            errors = errors * weights[:n_human]
+        return errors.mean()
+
     def _flush_stats(self) -> dict:
         means = torch.nanmean(self._stats, dim=0).tolist()
         self._stats.fill_(float("nan"))
         row = dict(zip(LOG_FIELDS, means, strict=True))
-        for key in ("q_human", "q_agent"):  # no human sample in the interval: no figure
+        for key in ("q_human", "q_agent", "bc_loss"):  # no human sample (or no BC): no figure
             if row[key] != row[key]:
                 row[key] = None
         return row

@@ -3,7 +3,6 @@ and a shaded 95% interval across seeds, one line per algorithm: the source paper
 1 and 2), success against human steps (human efficiency), and, when the algorithms differ
 in their fixed human:agent ratio, final success per ratio (the paper's figure 3)."""
 
-import csv
 from collections import defaultdict
 from pathlib import Path
 
@@ -11,14 +10,7 @@ import numpy as np
 import yaml
 from matplotlib.figure import Figure  # no pyplot: no GUI backend, no global figure state
 
-
-def _curve(run_dir: Path) -> dict[str, np.ndarray]:
-    with (run_dir / "curve.csv").open() as file:
-        rows = list(csv.DictReader(file))
-    return {
-        key: np.array([float(row[key]) if row[key] not in ("", None) else np.nan for row in rows])
-        for key in rows[0]
-    }
+from benchsuite.runner.store import read_curve
 
 
 def _label(summary: dict, several_humans: bool) -> str:
@@ -48,7 +40,7 @@ def write_plots(results: Path, summaries: list[dict]) -> list[Path]:
     curves: dict[tuple, list[dict]] = defaultdict(list)
     for summary in done:
         curves[(summary["task"], _label(summary, several_humans))].append(
-            _curve(results / summary["run_id"])
+            read_curve(results / summary["run_id"])
         )
     tasks = sorted({task for task, _ in curves})
     written = []

@@ -58,6 +58,15 @@ PACKAGES = (
 )
 
 
+class RunPruned(Exception):
+    """Raised from a run's `on_evaluation` to stop it early (an Optuna pruner's verdict); the
+    run is saved as `pruned` with the curve it has so far."""
+
+    def __init__(self, curve: list[dict]):
+        super().__init__(f"pruned at env step {curve[-1]['env_steps']}")
+        self.curve = curve
+
+
 def status_of(run_dir: Path) -> str:
     """done, failed, pruned, or pending (no summary: never run, or killed half-way)."""
     summary = read_json(run_dir / "summary.json")
@@ -74,10 +83,16 @@ def to_execute(runs: list[RunSpec], results: Path, force: bool, retry_failed: bo
 
 
 def execute_run(
-    spec: dict, run_dir: str, command: list[str], planned_status: str, progress=None
+    spec: dict,
+    run_dir: str,
+    command: list[str],
+    planned_status: str,
+    progress=None,
+    on_evaluation=None,
 ) -> dict:
     """Trains one run (in a worker process) and writes its files; returns its summary.
-    A run that another command claimed, or finished since it was planned, is left alone."""
+    A run that another command claimed, or finished since it was planned, is left alone.
+    `on_evaluation` sees each curve point and may raise RunPruned."""
     run_dir = Path(run_dir)
     claim = Claim(run_dir)
     if not claim.acquire():
@@ -98,12 +113,17 @@ def execute_run(
             budget,
             spec["seed"],
             on_progress=report,
+            on_evaluation=on_evaluation,
         )
         write_csv(run_dir / "curve.csv", result.curve)
         if result.train_log:
             write_csv(run_dir / "train.csv", result.train_log)
         model.save(run_dir / "model")
         summary = _summary(spec, "done", result=result)
+    except RunPruned as stop:
+        write_csv(run_dir / "curve.csv", stop.curve)
+        summary = _summary(spec, "pruned")
+        summary.update(env_steps=stop.curve[-1]["env_steps"], wall_s=time.time() - start)
     except Exception as error:
         (run_dir / "error.txt").write_text(traceback.format_exc())
         summary = _summary(spec, "failed", error=f"{type(error).__name__}: {error}")
@@ -194,7 +214,8 @@ def _cpu_name() -> str:
     return platform.processor() or platform.machine()
 
 
-def _worker_init() -> None:
+def worker_init() -> None:
+    """A worker process: one BLAS thread, and it dies with the command."""
     os.environ["OMP_NUM_THREADS"] = "1"
     if sys.platform.startswith("linux"):  # die with the command, even when it is killed -9
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
@@ -230,7 +251,7 @@ def execute(
     """Runs `runs` on `workers` local processes; calls back as runs start and finish."""
     outcome = Outcome()
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init) as pool:
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=worker_init) as pool:
         futures = {}
         for run in runs:
             run_dir = results / run.run_id

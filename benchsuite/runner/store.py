@@ -9,6 +9,7 @@ import socket
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 
@@ -44,6 +45,16 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 
 def write_yaml(path: Path, data) -> None:
     write_text(path, yaml.safe_dump(data, sort_keys=False))
+
+
+def read_curve(run_dir: Path) -> dict[str, np.ndarray]:
+    """A run's curve.csv as one array per column (an empty cell as NaN)."""
+    with (run_dir / "curve.csv").open() as file:
+        rows = list(csv.DictReader(file))
+    return {
+        key: np.array([float(row[key]) if row[key] not in ("", None) else np.nan for row in rows])
+        for key in rows[0]
+    }
 
 
 def read_json(path: Path):

@@ -1,0 +1,205 @@
+"""Study files: a suite (the base runs: tasks, humans, one algorithm, seeds, budget) with a
+`study:` section: the search space over the algorithm's config, the objectives, how many
+trials, the sampler and the pruner. Validated like suites (file, line, field path, close
+names; exit code 2), `extends:` and `--set` included.
+
+    name: ratio-study
+    extends: base/meta-world.yaml
+    humans: {imperfect: {model: simulated, epsilon: 0.05, kappa: 0.1}}
+    algorithms: {pvp_reweight: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 2.0}}}
+    study:
+      n_trials: 12
+      objectives: [{metric: final_success, direction: maximize}]
+      sampler: {type: tpe, seed: 0}
+      pruner: {type: median}
+      params:
+        ratio.human_to_agent: {type: float, low: 0.5, high: 8.0, log: true}
+"""
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from benchsuite.algorithms import validate_algorithm
+from benchsuite.config import Suite, _describe, _located, read_suite_file, validate_suite
+from benchsuite.errors import BadInput
+
+METRICS = ("final_success", "success_auc", "human_steps", "violations")
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class _Param(_Strict):
+    when: dict[str, Any] = Field(
+        default_factory=dict,
+        description="sampled only when these earlier params hold these values (or lists of them)",
+    )
+
+
+class FloatParam(_Param):
+    type: Literal["float"]
+    low: float
+    high: float
+    log: bool = False
+    step: float | None = Field(None, gt=0.0)
+
+    @model_validator(mode="after")
+    def _range(self) -> "FloatParam":
+        if self.low >= self.high:
+            raise ValueError(f"low ({self.low}) must be below high ({self.high})")
+        if self.log and (self.low <= 0.0 or self.step is not None):
+            raise ValueError("log: needs low > 0 and no step")
+        return self
+
+
+class IntParam(_Param):
+    type: Literal["int"]
+    low: int
+    high: int
+    log: bool = False
+    step: int = Field(1, ge=1)
+
+    @model_validator(mode="after")
+    def _range(self) -> "IntParam":
+        if self.low >= self.high:
+            raise ValueError(f"low ({self.low}) must be below high ({self.high})")
+        if self.log and (self.low <= 0 or self.step != 1):
+            raise ValueError("log: needs low > 0 and step 1")
+        return self
+
+
+class CategoricalParam(_Param):
+    type: Literal["categorical"]
+    choices: list[str | bool | int | float] = Field(min_length=1)
+
+
+Param = Annotated[FloatParam | IntParam | CategoricalParam, Field(discriminator="type")]
+
+
+class Objective(_Strict):
+    metric: Literal["final_success", "success_auc", "human_steps", "violations"] = Field(
+        description="final_success: IQM of the runs' final success (the leaderboard's); "
+        "success_auc: mean area under the success curve over env steps, in [0, 1]; "
+        "human_steps: mean human-controlled steps per run; violations: mean discounted S"
+    )
+    direction: Literal["maximize", "minimize"]
+
+
+class Sampler(_Strict):
+    type: Literal["tpe", "gp", "grid", "random"] = "tpe"
+    seed: int | None = 0
+
+
+class Pruner(_Strict):
+    type: Literal["median", "successive_halving", "threshold", "none"] = "median"
+    n_startup_trials: int = Field(2, ge=0, description="median: trials before it prunes")
+    n_warmup_steps: int = Field(0, ge=0, description="median, threshold: steps before it prunes")
+    min_resource: int = Field(1, ge=1, description="successive_halving")
+    reduction_factor: int = Field(3, ge=2, description="successive_halving")
+    lower: float | None = Field(None, description="threshold: prune below this value")
+
+
+class StudySpec(_Strict):
+    n_trials: int = Field(ge=1, description="finished trials (complete or pruned) to reach")
+    timeout: float | None = Field(None, gt=0.0, description="seconds; no trial starts after")
+    objectives: list[Objective] = Field(
+        default_factory=lambda: [Objective(metric="final_success", direction="maximize")],
+        min_length=1,
+    )
+    sampler: Sampler = Field(default_factory=Sampler)
+    pruner: Pruner | None = Field(None, description="default: median; none with 2+ objectives")
+    params: dict[str, Param] = Field(min_length=1)
+    enqueue_base: bool = Field(True, description="first trial: the base algorithm's values")
+    enqueue: list[dict[str, Any]] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "StudySpec":
+        several = len(self.objectives) > 1
+        if self.pruner is None:
+            self.pruner = Pruner(type="none" if several else "median")
+        elif several and self.pruner.type != "none":
+            raise ValueError("pruner: Optuna cannot prune a multi-objective study; use none")
+        if self.pruner.type == "threshold" and self.pruner.lower is None:
+            raise ValueError("pruner: threshold needs lower")
+        names = list(self.params)
+        for index, (name, param) in enumerate(self.params.items()):
+            for condition in param.when:
+                if condition not in names[:index]:
+                    raise ValueError(
+                        f"params.{name}.when: {condition!r} is not a param listed before it"
+                    )
+        if self.sampler.type == "grid":
+            for name, param in self.params.items():
+                if isinstance(param, FloatParam) and param.step is None:
+                    raise ValueError(f"params.{name}: the grid sampler needs a step (or choices)")
+        for index, trial in enumerate(self.enqueue):
+            unknown = sorted(set(trial) - set(names))
+            if unknown:
+                raise ValueError(f"enqueue[{index}]: not params of the study: {unknown}")
+        return self
+
+    @property
+    def prunes(self) -> bool:
+        return self.pruner.type != "none"
+
+
+def load_study(path: Path | str, overrides: list[str] = ()) -> tuple[Suite, StudySpec]:
+    """(the base suite, the study section) of a study file; every problem at once."""
+    path = Path(path)
+    data, lines = read_suite_file(path, overrides)
+    section = data.pop("study", None)
+    problems: list[str] = []
+    if not isinstance(section, dict):
+        problems.append(
+            _located(
+                path,
+                lines,
+                ("study",),
+                "study: missing or not a mapping (a study file is a suite with a study: "
+                "section: params, objectives, n_trials; see docs/studies.md)",
+            )
+        )
+    suite = None
+    try:
+        suite = validate_suite(data, path, lines)
+    except BadInput as error:
+        problems.append(str(error))
+    if suite is not None and len(suite.algorithms) != 1:
+        problems.append(
+            _located(
+                path,
+                lines,
+                ("algorithms",),
+                f"algorithms: a study tunes one algorithm configuration, got "
+                f"{len(suite.algorithms)} ({', '.join(suite.algorithms)})",
+            )
+        )
+    spec = None
+    if isinstance(section, dict):
+        try:
+            spec = StudySpec.model_validate(section)
+        except ValidationError as error:
+            problems += [
+                _describe(problem, path, lines, StudySpec, ("study",)) for problem in error.errors()
+            ]
+    if problems:
+        raise BadInput("\n".join(problems))
+    _check_first_trials(suite, spec, path, lines)
+    return suite, spec
+
+
+def _check_first_trials(suite: Suite, spec: StudySpec, path: Path, lines: dict) -> None:
+    """The trials enqueued up front must make valid algorithm configs."""
+    from benchsuite.studies.space import apply, base_values
+
+    ((name, base),) = suite.algorithms.items()
+    checks = [(("algorithms", name), base_values(spec.params, base))] if spec.enqueue_base else []
+    checks += [(("study", "enqueue", i), values) for i, values in enumerate(spec.enqueue)]
+    for where, values in checks:
+        try:
+            validate_algorithm(apply(base, values), f"algorithms.{name} with {values}")
+        except BadInput as error:
+            raise BadInput(_located(path, lines, where, str(error))) from None

@@ -1,0 +1,239 @@
+"""Running a study: its Optuna storage, sampler and pruner, and worker processes that take
+trials until the study holds the wanted number of finished (complete or pruned) trials.
+
+Storage: `RESULTS/studies/NAME.db` (SQLite) by default; any SQLAlchemy URL (PostgreSQL for
+workers on several machines); `journal:PATH` for Optuna's journal file. A study is named by
+the `name:` of its file and resumed when it exists (`load_if_exists`).
+
+The total: Optuna's MaxTrialsCallback counts finished trials after each one, so N workers can
+overshoot by N - 1. Here a worker counts the running trials too before it asks for one, under
+a lock file next to the local results, so the workers of one machine stop at the total
+exactly (workers on other machines can still overshoot, by at most their number - 1). A
+running trial whose process is gone (killed, even by kill -9) on this host is failed and its
+parameters are queued again, so a killed study resumes where it was.
+"""
+
+import fcntl
+import multiprocessing
+import os
+import socket
+import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import optuna
+from rich.console import Console
+
+from benchsuite.errors import BadInput
+from benchsuite.runner.execute import worker_init
+from benchsuite.studies.config import StudySpec, load_study
+from benchsuite.studies.space import base_values, grid, suggest
+from benchsuite.studies.trials import TrialRuns
+
+optuna.logging.set_verbosity(optuna.logging.WARNING)
+COUNTED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
+OWNER = "worker"  # user attr of a running trial: {"host", "pid"}
+
+
+def storage_for(name: str, results: Path, url: str | None):
+    """The study's storage: an Optuna storage object or URL, and how to name it to people."""
+    if url is None:
+        path = results / "studies" / f"{name}.db"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        url = f"sqlite:///{path}"
+    if url.startswith("journal:"):
+        from optuna.storages.journal import JournalFileBackend
+
+        path = Path(url.removeprefix("journal:"))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return optuna.storages.JournalStorage(JournalFileBackend(str(path))), url
+    if "://" not in url:
+        raise BadInput(
+            f"--storage {url}: expected an SQLAlchemy URL (sqlite:///FILE, "
+            "postgresql://USER:PASSWORD@HOST/DB) or journal:PATH"
+        )
+    return url, url
+
+
+def make_sampler(spec: StudySpec, stream: tuple[int, ...] = ()) -> optuna.samplers.BaseSampler:
+    """The study's sampler, its seed drawn from (the file's seed, *stream): each worker of each
+    command draws its own random values (worker, trials already in the study), so that
+    parallel workers and a resumed study do not propose the values drawn before."""
+    seed = spec.sampler.seed
+    if seed is not None and stream:
+        seed = int(np.random.SeedSequence([seed, *stream]).generate_state(1)[0])
+    kind = spec.sampler.type
+    if kind == "tpe":
+        return optuna.samplers.TPESampler(seed=seed)
+    if kind == "gp":
+        return optuna.samplers.GPSampler(seed=seed)
+    if kind == "grid":
+        return optuna.samplers.GridSampler(grid(spec.params), seed=seed)
+    return optuna.samplers.RandomSampler(seed=seed)
+
+
+def make_pruner(spec: StudySpec) -> optuna.pruners.BasePruner:
+    p = spec.pruner
+    if p.type == "median":
+        return optuna.pruners.MedianPruner(
+            n_startup_trials=p.n_startup_trials, n_warmup_steps=p.n_warmup_steps
+        )
+    if p.type == "successive_halving":
+        return optuna.pruners.SuccessiveHalvingPruner(
+            min_resource=p.min_resource, reduction_factor=p.reduction_factor
+        )
+    if p.type == "threshold":
+        return optuna.pruners.ThresholdPruner(lower=p.lower, n_warmup_steps=p.n_warmup_steps)
+    return optuna.pruners.NopPruner()
+
+
+def open_study(name: str, spec: StudySpec, storage) -> optuna.Study:
+    directions = [objective.direction for objective in spec.objectives]
+    try:
+        return optuna.create_study(
+            study_name=name,
+            storage=storage,
+            sampler=make_sampler(spec),
+            pruner=make_pruner(spec),
+            directions=directions,
+            load_if_exists=True,
+        )
+    except ValueError as error:  # e.g. the stored study has other directions
+        raise BadInput(f"study {name}: {error}") from None
+
+
+def load_existing(name: str, storage) -> optuna.Study:
+    try:
+        return optuna.load_study(study_name=name, storage=storage)
+    except KeyError:
+        raise BadInput(f"study {name}: not in this storage (run it first)") from None
+
+
+@contextmanager
+def _lock(path: Path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _fail_orphans(study: optuna.Study) -> None:
+    """Running trials of this host whose process is gone: failed, their params queued again."""
+    for trial in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+        owner = trial.user_attrs.get(OWNER)
+        if not owner or owner["host"] != socket.gethostname() or _alive(owner["pid"]):
+            continue
+        study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
+        study.enqueue_trial(trial.params)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _taken(study: optuna.Study) -> int:
+    states = (*COUNTED, optuna.trial.TrialState.RUNNING)
+    return len(study.get_trials(deepcopy=False, states=states))
+
+
+def prepare(path: Path, overrides: list[str], results: Path, url: str | None):
+    """(suite, spec, study, storage name): the study created if new, its first trials queued
+    (the base config's values, then the file's `enqueue` list; none queued twice)."""
+    suite, spec = load_study(path, overrides)
+    storage, storage_name = storage_for(suite.name, results, url)
+    study = open_study(suite.name, spec, storage)
+    ((_, base),) = suite.algorithms.items()
+    first = ([base_values(spec.params, base)] if spec.enqueue_base else []) + spec.enqueue
+    with _lock(results / "studies" / f"{suite.name}.lock"):
+        for params in first:
+            study.enqueue_trial(params, skip_if_exists=True)
+    return suite, spec, study, storage_name
+
+
+def work(
+    path: Path,
+    overrides: list[str],
+    results: Path,
+    url: str | None,
+    total: int,
+    deadline: float | None,
+    command: list[str],
+    worker: int = 0,
+) -> int:
+    """One worker: takes trials until the study holds `total` finished or running ones (or
+    the deadline passes); returns how many of its trials failed."""
+    console = Console()
+    suite, spec, study, _ = prepare(path, overrides, results, url)
+    study.sampler = make_sampler(spec, (worker, len(study.get_trials(deepcopy=False))))
+    trial_runs = TrialRuns(suite, spec, results / suite.name, command)
+    lock = results / "studies" / f"{suite.name}.lock"
+    failed = 0
+    while True:
+        with _lock(lock):
+            _fail_orphans(study)
+            if _taken(study) >= total or (deadline is not None and time.time() > deadline):
+                return failed
+            trial = study.ask()
+            trial.set_user_attr(OWNER, {"host": socket.gethostname(), "pid": os.getpid()})
+        chosen = suggest(trial, spec.params)
+        try:
+            values = trial_runs.evaluate(trial, chosen)
+        except optuna.TrialPruned as pruned:
+            study.tell(trial, state=optuna.trial.TrialState.PRUNED)
+            console.print(f"trial {trial.number} {chosen}: [yellow]pruned[/] ({pruned})")
+            continue
+        except Exception as error:  # a failed run, a bad sampled config: the trial fails
+            trial.set_user_attr("error", f"{type(error).__name__}: {error}")
+            study.tell(trial, state=optuna.trial.TrialState.FAIL)
+            console.print(f"trial {trial.number} {chosen}: [red]failed[/]: {error}")
+            failed += 1
+            continue
+        study.tell(trial, values)
+        console.print(f"trial {trial.number} {chosen}: [green]complete[/] {values}")
+
+
+def _worker_main(*args) -> None:
+    worker_init()
+    sys.exit(1 if work(*args) else 0)
+
+
+def run_study(
+    path: Path,
+    overrides: list[str],
+    results: Path,
+    url: str | None,
+    n_trials: int | None,
+    workers: int,
+    command: list[str],
+) -> tuple[optuna.Study, StudySpec, str, bool]:
+    """Runs or resumes a study on `workers` processes: (study, spec, storage name, whether a
+    trial failed)."""
+    suite, spec, study, storage_name = prepare(path, overrides, results, url)
+    total = n_trials or spec.n_trials
+    deadline = time.time() + spec.timeout if spec.timeout else None
+    args = (path, overrides, results, url, total, deadline, command)
+    if workers == 1:
+        failed = work(*args) > 0
+    else:
+        context = multiprocessing.get_context("spawn")
+        processes = [
+            context.Process(target=_worker_main, args=(*args, worker)) for worker in range(workers)
+        ]
+        for process in processes:
+            process.start()
+        for process in processes:
+            process.join()
+        failed = any(process.exitcode != 0 for process in processes)
+    study = load_existing(suite.name, storage_for(suite.name, results, url)[0])
+    return study, spec, storage_name, failed

@@ -1,0 +1,76 @@
+"""The search space: params are dotted paths into the algorithm's config
+(`ratio.human_to_agent`), sampled in the order of the file; a param with `when` is sampled only
+when the earlier params it names took the given values (conditional spaces: the schedule's
+end points only when `ratio.mode` is scheduled)."""
+
+import copy
+from typing import Any
+
+from benchsuite.algorithms import validate_algorithm
+from benchsuite.studies.config import CategoricalParam, FloatParam, IntParam
+
+
+def active(param, chosen: dict[str, Any]) -> bool:
+    for path, wanted in param.when.items():
+        options = wanted if isinstance(wanted, list) else [wanted]
+        if path not in chosen or chosen[path] not in options:
+            return False
+    return True
+
+
+def suggest(trial, params: dict) -> dict[str, Any]:
+    """The values of this trial for the active params, drawn from the trial's sampler."""
+    chosen: dict[str, Any] = {}
+    for path, param in params.items():
+        if not active(param, chosen):
+            continue
+        if isinstance(param, FloatParam):
+            chosen[path] = trial.suggest_float(
+                path, param.low, param.high, log=param.log, step=param.step
+            )
+        elif isinstance(param, IntParam):
+            chosen[path] = trial.suggest_int(
+                path, param.low, param.high, log=param.log, step=param.step
+            )
+        else:
+            chosen[path] = trial.suggest_categorical(path, param.choices)
+    return chosen
+
+
+def apply(spec: dict, chosen: dict[str, Any]) -> dict:
+    """A copy of the algorithm spec with each chosen value written at its path."""
+    spec = copy.deepcopy(spec)
+    for path, value in chosen.items():
+        node = spec
+        *parents, leaf = path.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = value
+    return spec
+
+
+def base_values(params: dict, spec: dict) -> dict[str, Any]:
+    """The values the base algorithm config (defaults filled in) has for the active params:
+    the study's first trial, so that the configured default (the paper's 2:1) is measured."""
+    resolved = validate_algorithm(spec).model_dump(mode="json")
+    chosen: dict[str, Any] = {}
+    for path, param in params.items():
+        node: Any = resolved
+        for part in path.split("."):
+            node = node.get(part) if isinstance(node, dict) else None
+        if node is not None and active(param, chosen):
+            chosen[path] = node
+    return chosen
+
+
+def grid(params: dict) -> dict[str, list]:
+    """The grid sampler's search space: every value of every param."""
+    space = {}
+    for path, param in params.items():
+        if isinstance(param, CategoricalParam):
+            space[path] = list(param.choices)
+        else:
+            count = round((param.high - param.low) / param.step) + 1
+            values = [param.low + i * param.step for i in range(count)]
+            space[path] = [int(v) for v in values] if isinstance(param, IntParam) else values
+    return space
