@@ -404,19 +404,27 @@ def test_the_bc_term_is_the_mean_squared_error_to_the_human_actions_on_the_human
 
 
 def test_bc_coef_pulls_the_actor_to_the_human_actions_and_logs_its_loss():
-    def human_error(algo):  # the human rows hold behaviour action -0.5
-        obs = algo.human_buffer.sample(200, torch.Generator().manual_seed(1))["obs"]
-        return float(((algo.actor(obs) + 0.5) ** 2).mean())
+    def filled(**kwargs) -> PVP:  # no proxy loss: only the BC term knows the human's action
+        algo = _pvp(learning_rate=1e-2, proxy_coef=0.0, **kwargs)
+        for i in range(200):
+            algo.store(_transition(i / 200, 0.0, -0.5, 0.9, True, i % 10 == 0))
+            algo.store(_transition(-i / 200, 0.0, 0.3, 0.3, False, False))
+        return algo
 
-    plain = _filled(_pvp(learning_rate=1e-3), 200, 200)
-    assert plain.update(0.0) and plain.update(0.0)
-    assert plain._flush_stats()["bc_loss"] is None  # bc_coef 0: no BC term, no figure
-    algo = _filled(_pvp(learning_rate=1e-3, bc_coef=100.0), 200, 200)
+    def human_error(algo) -> float:
+        obs = algo.human_buffer.sample(200, torch.Generator().manual_seed(1))["obs"]
+        with torch.no_grad():
+            return float(((algo.actor(obs) - 0.9) ** 2).mean())
+
+    plain, algo = filled(), filled(bc_coef=10.0)
     before = human_error(algo)
-    for _ in range(100):
-        assert algo.update(0.0)
-    assert human_error(algo) < before / 4
-    assert algo._flush_stats()["bc_loss"] >= 0.0
+    assert before == human_error(plain)  # the same seed: the same start
+    for _ in range(200):
+        assert plain.update(0.0) and algo.update(0.0)
+    assert human_error(algo) < before / 10
+    assert human_error(algo) < human_error(plain) / 10
+    assert plain._flush_stats()["bc_loss"] is None  # bc_coef 0: no BC term, no figure
+    assert 0.0 < algo._flush_stats()["bc_loss"] < before
 
 
 # --------------------------------------------------------------------------- on reach-v3

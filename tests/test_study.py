@@ -207,6 +207,26 @@ def test_the_journal_storage_option(tmp_path):
             ("human_to_agent: 2.0}", "human_to_agent: 2.0}\n  bc: {algo: bc}"),
             "a study tunes one algorithm configuration",
         ),
+        (  # a misspelt path: no point of the space is a valid config
+            ("ratio.human_to_agent: {", "ratio.human_to_agnet: {"),
+            "none of 32 random points of the space makes a valid config",
+        ),
+        (
+            (
+                "  n_trials: 3\n",
+                "  n_trials: 3\n  pruner: {type: median}\n"
+                "  objectives: [{metric: human_steps, direction: minimize}]\n",
+            ),
+            "pruning needs the objective final_success or success_auc, maximised",
+        ),
+        (
+            ("  n_trials: 3\n", "  n_trials: 3\n  enqueue: [{ratio.human_to_agent: 20.0}]\n"),
+            "20.0 is outside [0.5, 8.0]",
+        ),
+        (
+            ("  n_trials: 3\n", "  n_trials: 3\n  sampler: {type: grid}\n"),
+            "the grid sampler needs a step",
+        ),
     ],
 )
 def test_a_bad_study_file_names_the_file_line_and_field(tmp_path, edit, expected):
@@ -226,6 +246,35 @@ def test_a_bad_study_file_exits_2_without_a_traceback(tmp_path):
         assert done.returncode == 2, done.stdout + done.stderr
         assert f"{path}:" in done.stderr and "must be below high" in flat(done.stderr)
         assert "Traceback" not in done.stderr
+
+
+def test_a_grid_study_runs_past_its_last_point(tmp_path):
+    """Optuna's grid sampler would stop the study (outside optimize: a crash) once its 2
+    points are tried; the third trial repeats a point and reads its runs back."""
+    path = _study(tmp_path, "grid")
+    _edit(path, "log: true}", "step: 1.5}")
+    _edit(path, "low: 0.5, high: 8.0", "low: 0.5, high: 2.0")
+    _edit(path, "  n_trials: 3\n", "  n_trials: 3\n  sampler: {type: grid}\n")
+    _run(path, tmp_path)
+    trials = _trials(tmp_path, "grid")
+    assert [t.state for t in trials] == [optuna.trial.TrialState.COMPLETE] * 3
+    assert {t.params["ratio.human_to_agent"] for t in trials} == {0.5, 2.0}
+    assert len(_run_dirs(tmp_path, "grid")) == 2
+
+
+def test_a_stored_study_with_other_directions_or_a_bad_storage_is_bad_input(tmp_path):
+    from benchsuite.studies.driver import open_study
+
+    _, spec = load_study(_study(tmp_path))
+    storage = f"sqlite:///{tmp_path / 's.db'}"
+    open_study("s", spec, storage)
+    flipped = spec.model_copy(
+        update={"objectives": [spec.objectives[0].model_copy(update={"direction": "minimize"})]}
+    )
+    with pytest.raises(BadInput, match="directions"):
+        open_study("s", flipped, storage)
+    with pytest.raises(BadInput, match="cannot open its storage"):
+        open_study("s", spec, "nosuchdialect://x")
 
 
 def test_show_of_a_study_never_run_says_so(tmp_path):
@@ -341,9 +390,8 @@ def test_the_objectives_are_computed_from_the_run_files(tmp_path):
 
 def test_a_trial_configuration_is_named_by_its_values():
     assert label("pvp_reweight", {"ratio.human_to_agent": 2.0}) == "pvp_reweight(human_to_agent=2)"
-    assert (
-        label("pvp", {"ratio.mode": "fixed", "bc_coef": 12.3456}) == "pvp(mode=fixed,bc_coef=12.35)"
-    )
+    values = {"ratio.mode": "a/b", "bc_coef": 12.345678}  # a label is part of a folder name
+    assert label("pvp", values) == "pvp(mode=a_b,bc_coef=12.3457)"
 
 
 def test_a_bad_storage_is_bad_input(tmp_path):

@@ -13,9 +13,10 @@ buffer; both the agent's proposal a_n and the executed action a_b are stored. Pe
 
 with I the per-sample intervention mask (PVP4Real's form; the first release averaged the
 proxy term over the whole batch times the intervention fraction) and w the per-sample weight
-(1, except with `apply: loss`). The BC term on the human rows is the reference code's
-`add_bc_loss` / `bc_loss_weight` option, off by default (`bc_coef: 0`, the paper's PVP); the
-shipped Meta-World suites turn it on (see docs/algorithms.md, "Learning"). Batches: when both
+(1, except with `apply: loss`, which weighs the BC term's rows too). The BC term on the
+human rows is the reference code's `add_bc_loss` / `bc_loss_weight` option, off by default
+(`bc_coef: 0`, the paper's PVP); the shipped Meta-World suites turn it on (see
+docs/algorithms.md, "Learning"). Batches: when both
 buffers hold more than a batch, the human share of the batch is r / (1 + r) for the ratio r
 in force (1 for `pvp`: 50/50); when only one does, the whole batch comes from it; when
 neither does, the update is skipped. With `apply: loss` batches stay 50/50 and human samples

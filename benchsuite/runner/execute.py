@@ -67,6 +67,11 @@ class RunPruned(Exception):
         self.curve = curve
 
 
+class RunInterrupted(Exception):
+    """Raised from a run's `on_evaluation` when the caller, not the run, failed (a study's
+    storage): nothing is saved and the run stays pending, to be redone."""
+
+
 def status_of(run_dir: Path) -> str:
     """done, failed, pruned, or pending (no summary: never run, or killed half-way)."""
     summary = read_json(run_dir / "summary.json")
@@ -120,6 +125,9 @@ def execute_run(
             write_csv(run_dir / "train.csv", result.train_log)
         model.save(run_dir / "model")
         summary = _summary(spec, "done", result=result)
+    except RunInterrupted:
+        claim.release()
+        raise
     except RunPruned as stop:
         write_csv(run_dir / "curve.csv", stop.curve)
         summary = _summary(spec, "pruned")

@@ -25,7 +25,8 @@ from benchsuite.algorithms import validate_algorithm
 from benchsuite.config import Suite, _describe, _located, read_suite_file, validate_suite
 from benchsuite.errors import BadInput
 
-METRICS = ("final_success", "success_auc", "human_steps", "violations")
+SUCCESS_METRICS = ("final_success", "success_auc")
+"""The metrics a trial's intermediate reports (its running mean success) can stand for."""
 
 
 class _Strict(BaseModel):
@@ -118,10 +119,17 @@ class StudySpec(_Strict):
     @model_validator(mode="after")
     def _consistent(self) -> "StudySpec":
         several = len(self.objectives) > 1
+        (first, *_) = self.objectives
+        on_success = first.metric in SUCCESS_METRICS and first.direction == "maximize"
         if self.pruner is None:
-            self.pruner = Pruner(type="none" if several else "median")
+            self.pruner = Pruner(type="median" if on_success and not several else "none")
         elif several and self.pruner.type != "none":
             raise ValueError("pruner: Optuna cannot prune a multi-objective study; use none")
+        elif not on_success and self.pruner.type != "none":
+            raise ValueError(
+                "pruner: a trial reports its running mean success, so pruning needs the "
+                "objective final_success or success_auc, maximised; use none"
+            )
         if self.pruner.type == "threshold" and self.pruner.lower is None:
             raise ValueError("pruner: threshold needs lower")
         names = list(self.params)
@@ -135,6 +143,11 @@ class StudySpec(_Strict):
             for name, param in self.params.items():
                 if isinstance(param, FloatParam) and param.step is None:
                     raise ValueError(f"params.{name}: the grid sampler needs a step (or choices)")
+                if param.when:
+                    raise ValueError(f"params.{name}: the grid sampler takes no conditional params")
+            for index, trial in enumerate(self.enqueue):
+                if set(trial) != set(names):
+                    raise ValueError(f"enqueue[{index}]: the grid sampler needs every param")
         for index, trial in enumerate(self.enqueue):
             unknown = sorted(set(trial) - set(names))
             if unknown:
@@ -191,9 +204,15 @@ def load_study(path: Path | str, overrides: list[str] = ()) -> tuple[Suite, Stud
     return suite, spec
 
 
+PROBES = 32
+
+
 def _check_first_trials(suite: Suite, spec: StudySpec, path: Path, lines: dict) -> None:
-    """The trials enqueued up front must make valid algorithm configs."""
-    from benchsuite.studies.space import apply, base_values
+    """The trials enqueued up front must make valid algorithm configs, in the search space;
+    and the space must be able to make one (a misspelt path never does)."""
+    import optuna
+
+    from benchsuite.studies.space import apply, base_values, outside, suggest
 
     ((name, base),) = suite.algorithms.items()
     checks = [(("algorithms", name), base_values(spec.params, base))] if spec.enqueue_base else []
@@ -203,3 +222,24 @@ def _check_first_trials(suite: Suite, spec: StudySpec, path: Path, lines: dict) 
             validate_algorithm(apply(base, values), f"algorithms.{name} with {values}")
         except BadInput as error:
             raise BadInput(_located(path, lines, where, str(error))) from None
+        problem = outside(spec.params, values)
+        if problem:
+            raise BadInput(_located(path, lines, where, f"{values}: {problem}"))
+    probe = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    errors = []
+    for _ in range(PROBES):
+        values = suggest(probe.ask(), spec.params)
+        try:
+            validate_algorithm(apply(base, values), f"algorithms.{name} with {values}")
+            return
+        except BadInput as error:
+            errors.append(str(error))
+    raise BadInput(
+        _located(
+            path,
+            lines,
+            ("study", "params"),
+            f"study.params: none of {PROBES} random points of the space makes a valid "
+            f"config of algorithms.{name}, for example: {errors[0]}",
+        )
+    )

@@ -32,9 +32,9 @@ from benchsuite.studies.config import StudySpec, load_study
 from benchsuite.studies.space import base_values, grid, suggest
 from benchsuite.studies.trials import TrialRuns
 
-optuna.logging.set_verbosity(optuna.logging.WARNING)
 COUNTED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
 OWNER = "worker"  # user attr of a running trial: {"host", "pid"}
+FAILURES_IN_A_ROW = 3  # a worker whose trials keep failing stops (exit code 1)
 
 
 def storage_for(name: str, results: Path, url: str | None):
@@ -70,8 +70,17 @@ def make_sampler(spec: StudySpec, stream: tuple[int, ...] = ()) -> optuna.sample
     if kind == "gp":
         return optuna.samplers.GPSampler(seed=seed)
     if kind == "grid":
-        return optuna.samplers.GridSampler(grid(spec.params), seed=seed)
+        return _Grid(grid(spec.params), seed=seed)
     return optuna.samplers.RandomSampler(seed=seed)
+
+
+class _Grid(optuna.samplers.GridSampler):
+    """Optuna's grid sampler stops the study (`study.stop()`, which only works inside
+    `optimize`) once every point is tried; here the trial total ends a study, and a point
+    tried twice is read back from its runs."""
+
+    def after_trial(self, study, trial, state, values) -> None:
+        pass
 
 
 def make_pruner(spec: StudySpec) -> optuna.pruners.BasePruner:
@@ -91,8 +100,8 @@ def make_pruner(spec: StudySpec) -> optuna.pruners.BasePruner:
 
 def open_study(name: str, spec: StudySpec, storage) -> optuna.Study:
     directions = [objective.direction for objective in spec.objectives]
-    try:
-        return optuna.create_study(
+    with _storage_errors(name):
+        study = optuna.create_study(
             study_name=name,
             storage=storage,
             sampler=make_sampler(spec),
@@ -100,15 +109,33 @@ def open_study(name: str, spec: StudySpec, storage) -> optuna.Study:
             directions=directions,
             load_if_exists=True,
         )
-    except ValueError as error:  # e.g. the stored study has other directions
-        raise BadInput(f"study {name}: {error}") from None
+    stored = [direction.name.lower() for direction in study.directions]
+    if stored != directions:
+        raise BadInput(
+            f"study {name}: the storage holds it with directions {stored}, the file asks for "
+            f"{directions}; give the changed study another name"
+        )
+    return study
 
 
 def load_existing(name: str, storage) -> optuna.Study:
+    with _storage_errors(name):
+        try:
+            return optuna.load_study(study_name=name, storage=storage)
+        except KeyError:
+            raise BadInput(f"study {name}: not in this storage (run it first)") from None
+
+
+@contextmanager
+def _storage_errors(name: str):
+    """A storage that cannot be opened (no driver, no server, a bad URL or path) is bad input."""
+    from sqlalchemy.exc import SQLAlchemyError
+
     try:
-        return optuna.load_study(study_name=name, storage=storage)
-    except KeyError:
-        raise BadInput(f"study {name}: not in this storage (run it first)") from None
+        yield
+    except (ImportError, SQLAlchemyError, OSError) as error:
+        message = str(error).splitlines()[0]
+        raise BadInput(f"study {name}: cannot open its storage: {message}") from None
 
 
 @contextmanager
@@ -178,29 +205,34 @@ def work(
     study.sampler = make_sampler(spec, (worker, len(study.get_trials(deepcopy=False))))
     trial_runs = TrialRuns(suite, spec, results / suite.name, command)
     lock = results / "studies" / f"{suite.name}.lock"
-    failed = 0
-    while True:
+    failed = in_a_row = 0
+    while in_a_row < FAILURES_IN_A_ROW:
         with _lock(lock):
             _fail_orphans(study)
             if _taken(study) >= total or (deadline is not None and time.time() > deadline):
                 return failed
             trial = study.ask()
             trial.set_user_attr(OWNER, {"host": socket.gethostname(), "pid": os.getpid()})
-        chosen = suggest(trial, spec.params)
+        chosen = {}
         try:
+            chosen = suggest(trial, spec.params)
             values = trial_runs.evaluate(trial, chosen)
         except optuna.TrialPruned as pruned:
             study.tell(trial, state=optuna.trial.TrialState.PRUNED)
             console.print(f"trial {trial.number} {chosen}: [yellow]pruned[/] ({pruned})")
+            in_a_row = 0
             continue
         except Exception as error:  # a failed run, a bad sampled config: the trial fails
             trial.set_user_attr("error", f"{type(error).__name__}: {error}")
             study.tell(trial, state=optuna.trial.TrialState.FAIL)
             console.print(f"trial {trial.number} {chosen}: [red]failed[/]: {error}")
-            failed += 1
+            failed, in_a_row = failed + 1, in_a_row + 1
             continue
         study.tell(trial, values)
         console.print(f"trial {trial.number} {chosen}: [green]complete[/] {values}")
+        in_a_row = 0
+    console.print(f"[red]stopping[/]: {FAILURES_IN_A_ROW} trials in a row failed")
+    return failed
 
 
 def _worker_main(*args) -> None:

@@ -4,6 +4,7 @@ when the earlier params it names took the given values (conditional spaces: the 
 end points only when `ratio.mode` is scheduled)."""
 
 import copy
+import math
 from typing import Any
 
 from benchsuite.algorithms import validate_algorithm
@@ -35,6 +36,18 @@ def suggest(trial, params: dict) -> dict[str, Any]:
         else:
             chosen[path] = trial.suggest_categorical(path, param.choices)
     return chosen
+
+
+def outside(params: dict, values: dict[str, Any]) -> str | None:
+    """Why `values` (an enqueued trial) is not a point of the space, or None."""
+    for path, value in values.items():
+        param = params[path]
+        if isinstance(param, CategoricalParam):
+            if value not in param.choices:
+                return f"{path}: {value!r} is not one of the choices {param.choices}"
+        elif not isinstance(value, int | float) or not param.low <= value <= param.high:
+            return f"{path}: {value!r} is outside [{param.low}, {param.high}]"
+    return None
 
 
 def apply(spec: dict, chosen: dict[str, Any]) -> dict:
@@ -70,7 +83,11 @@ def grid(params: dict) -> dict[str, list]:
         if isinstance(param, CategoricalParam):
             space[path] = list(param.choices)
         else:
-            count = round((param.high - param.low) / param.step) + 1
+            count = math.floor((param.high - param.low) / param.step + 1e-9) + 1
             values = [param.low + i * param.step for i in range(count)]
-            space[path] = [int(v) for v in values] if isinstance(param, IntParam) else values
+            space[path] = (
+                [int(v) for v in values]
+                if isinstance(param, IntParam)
+                else [round(v, 12) for v in values]
+            )
     return space

@@ -16,8 +16,7 @@ import numpy as np
 import optuna
 from rliable import metrics
 
-from benchsuite.report.leaderboard import score_matrix
-from benchsuite.runner.execute import RunPruned, execute_run, status_of
+from benchsuite.runner.execute import RunInterrupted, RunPruned, execute_run, status_of
 from benchsuite.runner.plan import RunSpec, plan
 from benchsuite.runner.store import read_curve, read_json
 from benchsuite.studies.config import StudySpec
@@ -37,7 +36,8 @@ def label(algorithm: str, chosen: dict) -> str:
 
 
 def _short(value) -> str:
-    return f"{value:.4g}" if isinstance(value, float) else str(value)
+    text = f"{value:.6g}" if isinstance(value, float) else str(value)
+    return text.replace("/", "_")  # the label is part of a folder name
 
 
 class TrialRuns:
@@ -74,7 +74,7 @@ class TrialRuns:
         while True:
             status = status_of(run_dir)
             if status != "pending":
-                if watch is not None:
+                if watch is not None and status in ("done", "pruned"):
                     watch.replay(run_dir)
                 return read_json(run_dir / "summary.json")
             summary = execute_run(
@@ -85,8 +85,8 @@ class TrialRuns:
             time.sleep(WAIT_FOR_CLAIM_S)
 
     def score(self, metric: str, summaries: list[dict]) -> float:
-        if metric == "final_success":
-            return float(metrics.aggregate_iqm(score_matrix(summaries)))
+        if metric == "final_success":  # the trimmed mean over all runs, as the leaderboard's
+            return float(metrics.aggregate_iqm(np.array([[s["final_success"] for s in summaries]])))
         if metric == "success_auc":
             return float(np.mean([self.success_auc(s["run_id"]) for s in summaries]))
         key = {"human_steps": "human_steps", "violations": "violations_discounted"}[metric]
@@ -113,8 +113,12 @@ class _Watch:
     def __call__(self, point: dict) -> None:
         self.curve.append(point)
         value = float(np.mean([*self.done, point["success"]]))
-        self.trial.report(value, self.first_step + len(self.curve) - 1)
-        if point["env_steps"] < self.final_steps and self.trial.should_prune():
+        try:
+            self.trial.report(value, self.first_step + len(self.curve) - 1)
+            prune = point["env_steps"] < self.final_steps and self.trial.should_prune()
+        except Exception as error:  # the storage failed us, not the run: it stays pending
+            raise RunInterrupted(f"{type(error).__name__}: {error}") from error
+        if prune:
             raise RunPruned(list(self.curve))
 
     def replay(self, run_dir: Path) -> None:
