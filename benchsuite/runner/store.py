@@ -83,7 +83,7 @@ class Claim:
                 self.path.unlink(missing_ok=True)
                 continue
             with os.fdopen(handle, "w") as file:
-                json.dump({"pid": os.getpid(), "host": socket.gethostname()}, file)
+                json.dump(this_process(), file)
             return True
         return False
 
@@ -92,14 +92,24 @@ class Claim:
 
     def _stale(self) -> bool:
         owner = read_json(self.path)
-        if not owner:  # being written right now, or unreadable: not ours to take
-            return False
-        if owner.get("host") != socket.gethostname():
-            return False
-        try:
-            os.kill(int(owner["pid"]), 0)
-        except ProcessLookupError:
-            return True
-        except PermissionError:
-            return False
+        # being written right now, or unreadable: not ours to take
+        return bool(owner) and owner_gone(owner)
+
+
+def this_process() -> dict:
+    """Who owns a claim or a running trial: {"host", "pid"}."""
+    return {"pid": os.getpid(), "host": socket.gethostname()}
+
+
+def owner_gone(owner: dict) -> bool:
+    """Whether the owner ({"host", "pid"}) ran on this host and its process is gone; an
+    owner on another host is never taken for gone."""
+    if owner.get("host") != socket.gethostname():
         return False
+    try:
+        os.kill(int(owner["pid"]), 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:
+        return False
+    return False

@@ -15,8 +15,6 @@ parameters are queued again, so a killed study resumes where it was.
 
 import fcntl
 import multiprocessing
-import os
-import socket
 import sys
 import time
 from contextlib import contextmanager
@@ -28,6 +26,7 @@ from rich.console import Console
 
 from benchsuite.errors import BadInput
 from benchsuite.runner.execute import worker_init
+from benchsuite.runner.store import owner_gone, this_process
 from benchsuite.studies.config import StudySpec, load_study
 from benchsuite.studies.space import base_values, grid, suggest
 from benchsuite.studies.trials import TrialRuns
@@ -153,20 +152,10 @@ def _fail_orphans(study: optuna.Study) -> None:
     """Running trials of this host whose process is gone: failed, their params queued again."""
     for trial in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
         owner = trial.user_attrs.get(OWNER)
-        if not owner or owner["host"] != socket.gethostname() or _alive(owner["pid"]):
+        if not owner or not owner_gone(owner):
             continue
         study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
         study.enqueue_trial(trial.params)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def _taken(study: optuna.Study) -> int:
@@ -212,7 +201,7 @@ def work(
             if _taken(study) >= total or (deadline is not None and time.time() > deadline):
                 return failed
             trial = study.ask()
-            trial.set_user_attr(OWNER, {"host": socket.gethostname(), "pid": os.getpid()})
+            trial.set_user_attr(OWNER, this_process())
         chosen = {}
         try:
             chosen = suggest(trial, spec.params)
