@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 export OMP_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
-.PHONY: install test test-fast smoke bench study perf lint experts
+.PHONY: install test test-fast smoke bench replicate study perf lint experts
 
 install: $(STAMP)
 
@@ -33,6 +33,14 @@ smoke: install
 bench: install
 	$(BIN)/benchsuite run suites/bench.yaml; status=$$?; \
 	$(BIN)/benchsuite report results/bench --baseline baselines/bench && exit $$status
+
+# The source paper's experiment on one shared human-intervention dataset per task: collects
+# the datasets when missing, runs PVP against PVP_reweight 2:1 and the ratio sweep (resumable),
+# then the leaderboard against pvp beside the committed baseline, and the paper's figures.
+replicate: install
+	$(BIN)/benchsuite run suites/paper-replication.yaml --workers 2; status=$$?; \
+	$(BIN)/benchsuite report results/paper-replication --vs pvp \
+		--baseline baselines/paper-replication && exit $$status
 
 # The shipped Optuna study of the human:agent ratio (resumable; storage results/studies/).
 study: install

@@ -312,19 +312,31 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    import multiprocessing
-    import os
-    from pathlib import Path
-
     from benchsuite.config import load_suite
-    from benchsuite.runner.display import RunDisplay
-    from benchsuite.runner.execute import execute, execute_on_ray, status_of, to_execute
-    from benchsuite.runner.plan import plan
+    from benchsuite.datasets.store import datasets_root, use_root
 
     if args.address and args.executor != "ray":
         raise BadInput("--address names a Ray cluster: use it with --executor ray")
     suite = load_suite(args.suite, args.set)
+    with use_root(datasets_root(args.results)):  # for this command and its workers
+        return _run_suite(args, suite)
+
+
+def _run_suite(args: argparse.Namespace, suite) -> int:
+    import multiprocessing
+    import os
+    from pathlib import Path
+
+    from benchsuite.runner.display import RunDisplay
+    from benchsuite.runner.execute import execute, execute_on_ray, status_of, to_execute
+    from benchsuite.runner.plan import plan
+
     results = Path(args.results).resolve() / suite.name
+    workers = args.workers or os.cpu_count() or 1
+    if args.dry_run and _datasets_missing(suite):
+        return 0
+    if not _ensure_datasets(suite, workers):
+        return 1
     runs = plan(suite)
     chosen = to_execute(runs, results, args.force, args.retry_failed)
     if args.dry_run:
@@ -347,7 +359,6 @@ def cmd_run(args: argparse.Namespace) -> int:
             )
         console.print(table)
         return 0
-    workers = args.workers or os.cpu_count() or 1
     console.print(
         f"suite {suite.name}: {len(runs)} runs, {len(runs) - len(chosen)} already "
         f"finished, {len(chosen)} to run on {workers} workers; results in {results}"
@@ -381,6 +392,144 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 1 if outcome.count("failed") else 0
 
 
+def _datasets_missing(suite) -> bool:
+    """Prints the datasets a dry run would collect first; True if there are any (the runs'
+    ids depend on the datasets' content, so the plan cannot be shown before)."""
+    from benchsuite.datasets.collect import missing
+    from benchsuite.datasets.store import dataset_id, datasets_root
+
+    absent = missing(suite, datasets_root())
+    if absent:
+        console.print(
+            f"suite {suite.name}: {len(absent)} datasets to collect first: "
+            + ", ".join(dataset_id(task, name) for task, name in absent)
+            + "; the runs are planned once they exist (their ids cover the datasets' content)"
+        )
+    return bool(absent)
+
+
+def _ensure_datasets(suite, workers: int) -> bool:
+    """Collects the datasets the suite's recorded humans need and lack (in the datasets
+    folder in use); False if one failed."""
+    from benchsuite.datasets.collect import collect_missing, missing
+    from benchsuite.datasets.store import datasets_root
+
+    root = datasets_root()
+    absent = missing(suite, root)
+    if not absent:
+        return True
+    console.print(f"collecting {len(absent)} datasets into {root} on {workers} workers")
+
+    def done(identifier: str, error: str | None) -> None:
+        if error:
+            errors.print(f"[red]failed[/] {error}")
+        else:
+            console.print(f"collected {identifier}")
+
+    with console.status("collecting datasets"):
+        failures = collect_missing(suite, root, absent, workers, done)
+    return not failures
+
+
+def cmd_collect(args: argparse.Namespace) -> int:
+    from pydantic import ValidationError
+
+    from benchsuite.datasets.collect import collect
+    from benchsuite.datasets.quality import quality
+    from benchsuite.datasets.recipe import DatasetRecipe
+    from benchsuite.datasets.store import datasets_root
+    from benchsuite.errors import from_validation_error
+    from benchsuite.training import Budget
+
+    task = TASKS.get(args.task)
+    recipe = {
+        "algorithm": _mapping(args.algorithm, "--algorithm"),
+        "human": _mapping(args.human, "--human") if args.human else {},
+        "env_steps": args.env_steps,
+        "seed": args.seed,
+    }
+    try:
+        recipe = DatasetRecipe.model_validate(recipe)
+    except ValidationError as error:
+        raise from_validation_error(error, "collect") from None
+    budget = Budget(
+        args.env_steps, args.eval_every, args.eval_episodes, args.horizon, args.end_on_success
+    )
+    root = datasets_root(args.results)
+    with console.status(f"collecting {args.name} on {task.name}: {recipe.algorithm['algo']}"):
+        recording = collect(task.name, args.name, recipe, budget, root, args.force)
+    console.print(f"dataset {recording.id} written to {root / recording.id}", highlight=False)
+    _print_quality(quality(recording, task))
+    return 0
+
+
+def cmd_dataset_inspect(args: argparse.Namespace) -> int:
+    from benchsuite.datasets.quality import quality
+    from benchsuite.datasets.store import datasets_root, read_dataset
+
+    recording = read_dataset(args.dataset, datasets_root(args.results))
+    figures = quality(recording, TASKS.get(recording.task), args.tolerance, args.radius)
+    collection = recording.metadata["compliance"] or {}
+    if args.json:
+        report = {
+            "quality": figures,
+            "collection": collection,
+            "metadata": {k: v for k, v in recording.metadata.items() if k != "curve"},
+        }
+        print(json.dumps(report, indent=2))
+        return 0
+    meta = recording.metadata
+    console.print(
+        f"dataset {recording.id}: {meta['description']}; content hash {meta['content_hash'][:12]}",
+        highlight=False,
+    )
+    _print_quality(figures)
+    console.print(
+        "collection run: "
+        + ", ".join(
+            f"{key} {_fmt(collection[key])}" for key in FIGURE_MEANINGS if key in collection
+        ),
+        highlight=False,
+    )
+    return 0
+
+
+def _print_quality(figures: dict) -> None:
+    table = Table(title=f"data quality of {figures['dataset']}")
+    table.add_column("figure")
+    table.add_column("value", justify="right")
+    for key, value in figures.items():
+        if key not in ("dataset", "task"):
+            table.add_row(key, _fmt(value))
+    console.print(table)
+
+
+def cmd_dataset_list(args: argparse.Namespace) -> int:
+    from benchsuite.datasets.store import datasets_root, list_datasets, read_metadata
+
+    root = datasets_root(args.results)
+    found = list_datasets(root)
+    if args.json:
+        print(json.dumps({name: read_metadata(name, root) for name in found}, indent=2))
+        return 0
+    table = Table(title=f"datasets in {root}")
+    for column in ("dataset", "algorithm", "epsilon", "kappa", "seed", "steps", "hash"):
+        table.add_column(column)
+    for name in found:
+        meta = read_metadata(name, root)
+        table.add_row(
+            name,
+            meta["algorithm"]["algo"],
+            str(meta["human"]["epsilon"]),
+            str(meta["human"]["kappa"]),
+            str(meta["seed"]),
+            str(meta["budget"]["env_steps"]),
+            meta["content_hash"][:12],
+        )
+    console.print(table)
+    return 0
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -390,6 +539,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         formatted,
         leaderboard,
         load_summaries,
+        ranking_by_human,
         shown_columns,
         to_csv,
         to_json,
@@ -430,6 +580,14 @@ def cmd_report(args: argparse.Namespace) -> int:
         for row in rows:
             table.add_row(*(formatted(row, key) for key in keys))
         console.print(table)
+        ranking = ranking_by_human(rows)
+        if ranking:
+            by_human = Table(title="ranking by human: IQM of final success (rank), S")
+            for column in ranking[0]:
+                by_human.add_column(column)
+            for line in ranking[1]:
+                by_human.add_row(*line)
+            console.print(by_human)
         below = [row["algorithm"] for row in rows if row.get("below_baseline")]
         if below:
             console.print(
@@ -474,6 +632,18 @@ def cmd_perf(args: argparse.Namespace) -> int:
 
 
 def cmd_study_run(args: argparse.Namespace) -> int:
+
+    from benchsuite.datasets.store import datasets_root, use_root
+    from benchsuite.studies.config import load_study
+
+    suite, _ = load_study(args.study, args.set)
+    with use_root(datasets_root(args.results)):  # for this command and its workers
+        if not _ensure_datasets(suite, args.workers):
+            return 1
+        return _run_study(args)
+
+
+def _run_study(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from benchsuite.studies.driver import run_study
@@ -621,6 +791,41 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true", help="redo every run")
     run.add_argument("--retry-failed", action="store_true", help="redo the failed runs")
     run.set_defaults(handler=cmd_run)
+
+    collect = commands.add_parser(
+        "collect", help="record a dataset of human interventions (Minari) from one training run"
+    )
+    collect.add_argument("--task", required=True)
+    collect.add_argument("--name", required=True, help="the dataset's name, NAME-vN (pvp-v0)")
+    collect.add_argument("--algorithm", default="{algo: pvp}", help="default: '{algo: pvp}'")
+    collect.add_argument("--human", help="a simulated human, e.g. '{epsilon: 0.05, kappa: 0.1}'")
+    collect.add_argument("--env-steps", type=_positive_int, default=10_000)
+    collect.add_argument("--eval-every", type=_positive_int, default=2_000)
+    collect.add_argument("--eval-episodes", type=_positive_int, default=10)
+    collect.add_argument("--horizon", type=_positive_int, default=None)
+    collect.add_argument("--end-on-success", action="store_true")
+    collect.add_argument("--seed", type=int, default=0)
+    collect.add_argument("--results", default="results", help="datasets go to RESULTS/datasets")
+    collect.add_argument("--force", action="store_true", help="replace an existing dataset")
+    collect.set_defaults(handler=cmd_collect)
+
+    dataset = commands.add_parser("dataset", help="datasets of human interventions").add_subparsers(
+        dest="dataset_command", required=True, metavar="COMMAND"
+    )
+    dataset_inspect = dataset.add_parser("inspect", help="a dataset's data-quality figures")
+    dataset_inspect.add_argument("dataset", help="TASK/NAME-vN, e.g. reach-v3/pvp-v0")
+    dataset_inspect.add_argument(
+        "--tolerance", type=float, default=0.1, help="expert agreement: L-inf distance"
+    )
+    dataset_inspect.add_argument(
+        "--radius", type=float, default=0.05, help="goal coverage: distance to a played goal"
+    )
+    dataset_list = dataset.add_parser("list", help="the datasets in RESULTS/datasets")
+    for sub in (dataset_inspect, dataset_list):
+        sub.add_argument("--results", default="results")
+        sub.add_argument("--json", action="store_true")
+    dataset_inspect.set_defaults(handler=cmd_dataset_inspect)
+    dataset_list.set_defaults(handler=cmd_dataset_list)
 
     report = commands.add_parser("report", help="the leaderboard of a results folder")
     report.add_argument("results", help="a suite's results folder, e.g. results/smoke")

@@ -11,6 +11,8 @@ and errors that name the file, the line, the field path, what was expected and c
     algorithms:
       pvp: {algo: pvp}
       pvp_2to1: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 2.0}}
+    datasets:                         # optional: recipes of the datasets recorded humans read
+      pvp-imperfect-v0: {algorithm: {algo: pvp}, human: {epsilon: 0.05, kappa: 0.1}, seed: 0}
 
 Nothing runs until the whole suite is valid: `load_suite` raises one BadInput listing every
 problem found.
@@ -28,11 +30,15 @@ from pydantic import (
     ConfigDict,
     Field,
     StrictInt,
+    StringConstraints,
     ValidationError,
     field_validator,
 )
 
 from benchsuite.algorithms import algorithm_class
+from benchsuite.algorithms.base import Algorithm
+from benchsuite.datasets.recipe import DatasetRecipe
+from benchsuite.datasets.store import NAME_PATTERN
 from benchsuite.errors import BadInput, UnknownName
 from benchsuite.registry import HUMANS, TASKS
 
@@ -69,6 +75,9 @@ class Suite(BaseModel):
     tasks: list[TaskName] = Field(min_length=1)
     humans: dict[str, dict[str, Any]] = Field(default_factory=dict)
     algorithms: dict[str, dict[str, Any]] = Field(min_length=1)
+    datasets: dict[Annotated[str, StringConstraints(pattern=NAME_PATTERN)], DatasetRecipe] = Field(
+        default_factory=dict, description="recipes of the datasets that recorded humans read"
+    )
 
     @field_validator("tasks")
     @classmethod
@@ -122,6 +131,18 @@ def validate_suite(data: dict, path: Path, lines: dict[tuple, Any] | None = None
         if isinstance(entries, dict):
             for name, spec in entries.items():
                 problems += check(spec, (section, name), path, lines)
+    recipes = data.get("datasets")
+    if isinstance(recipes, dict):
+        for name, recipe in recipes.items():
+            if isinstance(recipe, dict) and isinstance(recipe.get("algorithm"), dict):
+                where = ("datasets", name, "algorithm")
+                found = _check_algorithm(recipe["algorithm"], where, path, lines)
+                if not found and not algorithm_class(recipe["algorithm"]).uses_human:
+                    message = f"{_dotted(where)}: {recipe['algorithm']['algo']} uses no human"
+                    found = [_located(path, lines, where, message + ": nothing to record")]
+                problems += found
+    if not problems:
+        problems += _check_recorded_humans(suite, path, lines)
     if not problems and not suite.humans:
         for name, spec in suite.algorithms.items():
             if algorithm_class(spec).uses_human:
@@ -136,6 +157,23 @@ def validate_suite(data: dict, path: Path, lines: dict[tuple, Any] | None = None
     if problems:
         raise BadInput("\n".join(problems))
     return suite
+
+
+def _check_recorded_humans(suite: Suite, path: Path, lines: dict) -> list[str]:
+    """Every algorithm that learns from a human must take in a recorded human's dataset."""
+    recorded = [name for name, spec in suite.humans.items() if spec.get("model") == "dataset"]
+    if not recorded:
+        return []
+    problems = []
+    for name, spec in suite.algorithms.items():
+        cls = algorithm_class(spec)
+        if cls.uses_human and cls.preload is Algorithm.preload:
+            message = (
+                f"algorithms.{name}: {spec['algo']} cannot learn from a recorded human's "
+                f"dataset (humans: {', '.join(recorded)})"
+            )
+            problems.append(_located(path, lines, ("algorithms", name), message))
+    return problems
 
 
 def run_count(suite: Suite) -> int:

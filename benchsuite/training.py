@@ -4,7 +4,9 @@ the budget, periodic evaluation of the agent alone on the fixed goals, and the r
 Algorithms drive the session; the session never calls into the algorithm except its policy
 (for evaluation) and `curve_extras` (figures for the curve):
 
-    session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation)
+    if getattr(human, "recording", None) is not None:
+        algorithm.preload(human.recording)
+    session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation, record)
     algorithm.learn(session)        # loops `while session.running: session.step(action)`
     result = session.result()
 """
@@ -19,6 +21,7 @@ import torch
 
 from benchsuite.algorithms import algorithm_class, make_algorithm
 from benchsuite.control import SharedControl
+from benchsuite.datasets.record import EpisodeRecorder
 from benchsuite.evaluation import evaluate, mean_return, success_rate
 from benchsuite.humans import make_human
 from benchsuite.tasks import Task
@@ -57,6 +60,8 @@ class RunResult:
     wall_s: float
     train_s: float  # wall time less evaluation
     episodes: list[dict] = field(default_factory=list)
+    dataset_human_steps: int = 0  # human steps of a recorded human's dataset, not in compliance
+    recorded: list | None = None  # Minari episode buffers of the run (`record=True`)
 
 
 class EndOnSuccess(gym.Wrapper):
@@ -79,6 +84,7 @@ class Session:
         algorithm,
         on_progress=None,
         on_evaluation=None,
+        record: bool = False,
     ):
         self.task = task
         self.budget = budget
@@ -87,8 +93,18 @@ class Session:
         env = task.make_env(seed, budget.horizon)
         if budget.end_on_success:
             env = EndOnSuccess(env)
-        self.env = SharedControl(env, human, budget.human_steps) if human is not None else env
         self.human = human
+        self.control = None
+        # A recorded human replays its dataset (preloaded by `train`); online it steps in only
+        # when it continues as a simulated human, else it only judges (a human budget of 0).
+        self.recording = getattr(human, "recording", None)
+        if human is not None:
+            cap = budget.human_steps if getattr(human, "acts_online", True) else 0
+            env = self.control = SharedControl(env, human, cap)
+        if record and self.control is None:
+            raise ValueError("recording needs a human in the loop (the step record)")
+        self.recorder = EpisodeRecorder(env) if record else None
+        self.env = self.recorder or env
         self.on_progress = on_progress  # called as (env steps, last success) now and then
         self.on_evaluation = on_evaluation  # called with each new point of the curve
         self.env_steps = 0
@@ -108,13 +124,20 @@ class Session:
         return self.env_steps < self.budget.env_steps
 
     @property
+    def dataset_human_steps(self) -> int:
+        """Human-controlled steps of the recorded human's dataset (0 without one)."""
+        return self.recording.human_steps if self.recording is not None else 0
+
+    @property
     def human_steps(self) -> int:
-        return self.env.human_steps if self.human is not None else 0
+        """Human-controlled steps so far, the dataset's included."""
+        online = self.control.human_steps if self.control is not None else 0
+        return online + self.dataset_human_steps
 
     @property
     def human_steps_left(self) -> int | None:
-        """Human-controlled steps left in the budget (None: no cap, or no human)."""
-        return self.env.human_steps_left if self.human is not None else None
+        """Human-controlled steps left in the online budget (None: no cap, or no human)."""
+        return self.control.human_steps_left if self.control is not None else None
 
     def step(self, action: np.ndarray | None) -> Transition:
         """One env step with the agent's proposal (None: the human in full control, for
@@ -141,8 +164,8 @@ class Session:
         """Ends the current episode early (a demonstration that has done its job)."""
         if self._episode_steps == 0:
             return
-        if self.human is not None:
-            self.env.log.mark_episode_end()
+        if self.control is not None:
+            self.control.log.mark_episode_end()
         self._finish_episode(success=True)
 
     def _finish_episode(self, success: bool) -> None:
@@ -198,7 +221,7 @@ class Session:
         """The run's figures; evaluates the final policy first."""
         self._evaluate()
         wall = time.perf_counter() - self._started
-        compliance = self.env.log.figures(gamma=gamma) if self.human is not None else None
+        compliance = self.control.log.figures(gamma=gamma) if self.control is not None else None
         return RunResult(
             curve=self.curve,
             train_log=self.train_log,
@@ -207,6 +230,8 @@ class Session:
             wall_s=wall,
             train_s=wall - self._eval_s,
             episodes=self.episodes,
+            dataset_human_steps=self.dataset_human_steps,
+            recorded=self.recorder.finish() if self.recorder is not None else None,
         )
 
 
@@ -219,11 +244,15 @@ def train(
     gamma: float = 0.99,
     on_progress=None,
     on_evaluation=None,
+    record: bool = False,
 ):
     """Trains one algorithm with one human on one task and seed: (algorithm, RunResult).
-    Seeds torch, numpy's global generator and the env; one torch thread. `on_evaluation`
-    sees each point of the curve as it is made (and may stop the run by raising)."""
+    Seeds torch, numpy's global generator and the env; one torch thread, deterministic torch.
+    `on_evaluation` sees each point of the curve as it is made (and may stop the run by
+    raising). A recorded human's dataset is preloaded into the algorithm first; `record`
+    keeps every step (the result's `recorded` episodes, for a dataset)."""
     torch.set_num_threads(1)
+    torch.use_deterministic_algorithms(True)  # a rerun on one machine gives the same numbers
     torch.manual_seed(seed)
     np.random.seed(seed)
     env = task.make_env(seed, budget.horizon)
@@ -231,6 +260,8 @@ def train(
     env.close()
     uses_human = algorithm_class(algorithm_spec).uses_human
     human = make_human(human_spec or {}, task, seed) if uses_human else None
-    session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation)
+    if getattr(human, "recording", None) is not None:
+        algorithm.preload(human.recording)
+    session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation, record)
     algorithm.learn(session)
     return algorithm, session.result(gamma)

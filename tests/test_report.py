@@ -104,3 +104,70 @@ def test_a_result_entirely_below_its_baseline_is_flagged(tmp_path, results):
     assert (
         "below the baseline" in table.stdout and "bc" in table.stdout.split("below the baseline")[1]
     )
+
+
+def test_the_ranking_by_human_ranks_each_humans_algorithms():
+    from benchsuite.report.leaderboard import ranking_by_human
+
+    def row(algorithm, human, iqm, violations):
+        return {
+            "algorithm": algorithm,
+            "human": human,
+            "iqm_success": iqm,
+            "violations_discounted": violations,
+        }
+
+    rows = [
+        row("pvp", "eps0.2", 0.4, 3.0),
+        row("bc", "eps0.2", 0.9, 5.0),
+        row("pvp", "eps0", 0.8, 0.5),
+        row("bc", "eps0", 0.8, 0.0),
+        row("pvp", "eps0.1", None, None),
+    ]
+    header, lines = ranking_by_human(rows)
+    assert header == ["human", "bc", "pvp"]
+    assert lines == [
+        ["eps0", "0.80 (#1), S 0.00", "0.80 (#1), S 0.50"],  # a tie shares the rank
+        ["eps0.1", "-", "-"],
+        ["eps0.2", "0.90 (#1), S 5.00", "0.40 (#2), S 3.00"],
+    ]
+    assert ranking_by_human([row("pvp", "one", 0.5, 1.0)]) is None
+
+
+def test_humans_that_differ_in_noise_get_the_success_and_violations_plot(tmp_path):
+    import yaml
+
+    from benchsuite.report.plots import write_plots
+
+    summaries = []
+    for algorithm in ("pvp", "bc"):
+        for epsilon in (0.0, 0.2):
+            for kappa in (0.0, 0.4):
+                for seed in (0, 1):
+                    run_id = f"reach-v3.{algorithm}.e{epsilon}k{kappa}.s{seed}"
+                    folder = tmp_path / run_id
+                    folder.mkdir()
+                    human = {"model": "simulated", "epsilon": epsilon, "kappa": kappa}
+                    spec = {"algorithm": {"algo": algorithm}, "human": human}
+                    (folder / "spec.yaml").write_text(yaml.safe_dump(spec))
+                    (folder / "curve.csv").write_text(
+                        "env_steps,success,return,human_steps\n0,0.0,1.0,0\n10,1.0,2.0,5\n"
+                    )
+                    summaries.append(
+                        {
+                            "run_id": run_id,
+                            "status": "done",
+                            "task": "reach-v3",
+                            "algorithm": algorithm,
+                            "human": f"e{epsilon}k{kappa}",
+                            "final_success": 1.0 - epsilon,
+                            "violations_discounted": kappa + seed,
+                            "bound": 10.0,
+                        }
+                    )
+    written = {path.name for path in write_plots(tmp_path, summaries)}
+    assert "human_noise.png" in written
+    assert (tmp_path / "human_noise.png").stat().st_size > 10_000
+    # A grid still running (bc has no run with kappa 0.4 yet) is plotted as far as it goes.
+    partial = [s for s in summaries if not (s["algorithm"] == "bc" and "k0.4" in s["human"])]
+    assert "human_noise.png" in {path.name for path in write_plots(tmp_path, partial)}

@@ -18,6 +18,8 @@ import numpy as np
 import torch
 from pydantic import BaseModel, ConfigDict
 
+from benchsuite.errors import BadInput
+
 
 class AlgorithmConfig(BaseModel):
     model_config = ConfigDict(extra="forbid")
@@ -44,6 +46,11 @@ class Algorithm(ABC):
 
     def bind(self, task) -> None:
         """Called once with the run's task before the first evaluation (the expert needs it)."""
+
+    def preload(self, recording) -> None:
+        """Takes in a recorded human's dataset (benchsuite.datasets.store.Recording) before
+        `learn`: every algorithm that learns from a human implements it."""
+        raise BadInput(f"{self.config.algo} cannot learn from a recorded human's dataset")
 
     @abstractmethod
     def learn(self, session) -> None:

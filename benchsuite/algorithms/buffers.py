@@ -35,6 +35,11 @@ class ReplayBuffer:
         self.pos = (self.pos + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
+    def extend(self, **columns: np.ndarray) -> None:
+        """Adds many rows at once (a dataset), in order; the oldest go when it is full."""
+        for row in range(len(columns["obs"])):
+            self.add(**{name: column[row] for name, column in columns.items()})
+
     def sample(self, n: int, generator: torch.Generator) -> dict[str, torch.Tensor]:
         index = torch.randint(0, self.size, (n,), generator=generator)
         return {name: tensor[index] for name, tensor in self._tensors.items()}

@@ -124,6 +124,34 @@ class ImitationLearner(Algorithm):
         self.fits += 1
         session.log(bc_loss=total / self.config.updates_per_fit, rows=float(len(rows)))
 
+    def preload(self, recording) -> None:
+        """A dataset's rows in order: human-controlled ones as interventions, the others as
+        rollouts (which only Sirius trains on, with its pre-intervention window)."""
+        episode_rows = 0
+        for row in range(len(recording)):
+            self.aggregate(
+                recording["obs"][row],
+                recording["actions"][row],
+                recording["takeover"][row],
+                recording["takeover_start"][row],
+                episode_rows,
+            )
+            episode_rows = 0 if recording["episode_end"][row] else episode_rows + 1
+
+    def aggregate(self, obs, action, takeover: bool, takeover_start: bool, episode_rows: int):
+        """Adds one step of shared control: an intervention row, or a rollout row."""
+        if takeover_start:
+            self.on_takeover_start(episode_rows)
+        self.data.add(obs, action, INTERVENTION if takeover else ROLLOUT)
+
+    def on_takeover_start(self, episode_rows: int) -> None:
+        """Called before the row where a takeover starts (`episode_rows` rows into its episode)."""
+
+    def fit_preloaded(self, session) -> None:
+        """Fits a preloaded dataset before any online data comes in."""
+        if len(self.data):
+            self.fit(session)
+
     def collect_demonstrations(self, session, steps: int, refit_every: int | None) -> None:
         """The human in full control for `steps` steps, refitting every `refit_every` rows."""
         fitted = True
@@ -155,6 +183,7 @@ class BehaviourCloning(ImitationLearner):
     Config = BCConfig
 
     def learn(self, session) -> None:
+        self.fit_preloaded(session)
         self.collect_demonstrations(session, self.config.demo_steps, session.budget.eval_every)
 
 
@@ -166,6 +195,7 @@ class HGDAgger(ImitationLearner):
 
     def learn(self, session) -> None:
         cfg = self.config
+        self.fit_preloaded(session)
         if cfg.initial_demo_steps:
             self.collect_demonstrations(session, cfg.initial_demo_steps, None)
         since_fit = 0
@@ -173,10 +203,12 @@ class HGDAgger(ImitationLearner):
         while session.running:
             step = session.step(self.act(session.obs))
             info = step.info
-            if info["takeover_start"]:
-                self.on_takeover_start(episode_rows)
-            self.data.add(
-                step.obs, info["behavior_action"], INTERVENTION if info["takeover"] else ROLLOUT
+            self.aggregate(
+                step.obs,
+                info["behavior_action"],
+                info["takeover"],
+                info["takeover_start"],
+                episode_rows,
             )
             episode_rows = 0 if step.terminated or step.truncated else episode_rows + 1
             since_fit += 1
@@ -185,9 +217,6 @@ class HGDAgger(ImitationLearner):
                 since_fit = 0
         if since_fit:  # the final policy learns from every step collected
             self.fit(session)
-
-    def on_takeover_start(self, episode_rows: int) -> None:
-        """HG-DAgger keeps no robot steps: nothing to relabel."""
 
 
 @ALGORITHMS.register("sirius")

@@ -135,6 +135,20 @@ class PVP(Algorithm):
                     if updated and self.updates % cfg.log_every == 0:
                         session.log(**self._flush_stats())
 
+    def preload(self, recording) -> None:
+        """The dataset's human rows go to the human buffer, its agent rows to the agent's."""
+        takeover = recording["takeover"]
+        for buffer, rows in ((self.human_buffer, takeover), (self.agent_buffer, ~takeover)):
+            buffer.extend(
+                obs=recording["obs"][rows],
+                next_obs=recording["next_obs"][rows],
+                novice_action=recording["novice_action"][rows],
+                behavior_action=recording["actions"][rows],
+                done=recording["terminations"][rows],
+                takeover=takeover[rows],
+                takeover_start=recording["takeover_start"][rows],
+            )
+
     def store(self, step) -> None:
         info = step.info
         buffer = self.human_buffer if info["takeover"] else self.agent_buffer

@@ -7,6 +7,7 @@ A human entry of a suite is a mapping whose `model` names the registered class; 
 from pydantic import ValidationError
 
 from benchsuite.errors import from_validation_error
+from benchsuite.humans import recorded
 from benchsuite.humans.simulated import HumanStep, SimulatedHuman, SimulatedHumanConfig
 from benchsuite.registry import HUMANS
 from benchsuite.tasks import Task
@@ -22,4 +23,4 @@ def make_human(spec: dict, task: Task, seed: int, where: str = "human"):
     return cls(config, task, seed)
 
 
-__all__ = ["HumanStep", "SimulatedHuman", "SimulatedHumanConfig", "make_human"]
+__all__ = ["HumanStep", "SimulatedHuman", "SimulatedHumanConfig", "make_human", "recorded"]

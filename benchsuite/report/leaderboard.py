@@ -5,6 +5,7 @@ bootstrap interval, beside the human effort and safety figures."""
 import csv
 import io
 import json
+import re
 from collections import defaultdict
 from pathlib import Path
 
@@ -131,14 +132,57 @@ def shown_columns(rows: list[dict]) -> list[str]:
 
 def to_markdown(rows: list[dict], title: str) -> str:
     keys = shown_columns(rows)
-    lines = [
-        f"# {title}",
-        "",
-        "| " + " | ".join(COLUMNS.get(k, k) for k in keys) + " |",
-        "|" + "---|" * len(keys),
+    text = f"# {title}\n\n" + _markdown_table(
+        [COLUMNS.get(k, k) for k in keys], [[formatted(row, key) for key in keys] for row in rows]
+    )
+    ranking = ranking_by_human(rows)
+    if ranking:
+        text += "\n## Ranking by human (IQM of final success, rank, S)\n\n" + _markdown_table(
+            *ranking
+        )
+    return text
+
+
+def _markdown_table(header: list[str], lines: list[list[str]]) -> str:
+    rows = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    rows += ["| " + " | ".join(line) + " |" for line in lines]
+    return "\n".join(rows) + "\n"
+
+
+def ranking_by_human(rows: list[dict]) -> tuple[list[str], list[list[str]]] | None:
+    """With several humans: one line per human, one column per algorithm, each cell the IQM
+    of final success, its rank among the algorithms with that human and S: how the ranking
+    moves as the human changes. None with one human."""
+    humans = sorted({row["human"] for row in rows if row["human"] is not None}, key=_natural)
+    if len(humans) < 2:
+        return None
+    algorithms = sorted({row["algorithm"] for row in rows if row["human"] is not None})
+    cells = {(row["human"], row["algorithm"]): row for row in rows}
+    lines = []
+    for human in humans:
+        scored = [cells.get((human, a)) for a in algorithms]
+        order = sorted(
+            (row["iqm_success"] for row in scored if row and row["iqm_success"] is not None),
+            reverse=True,
+        )
+        line = [human]
+        for row in scored:
+            if row is None or row["iqm_success"] is None:
+                line.append("-")
+                continue
+            rank = order.index(row["iqm_success"]) + 1  # ties share the better rank
+            line.append(
+                f"{row['iqm_success']:.2f} (#{rank}), S {formatted(row, 'violations_discounted')}"
+            )
+        lines.append(line)
+    return ["human", *algorithms], lines
+
+
+def _natural(name: str) -> list:
+    """Sort key that orders the numbers inside names by value (eps0 < eps0.1 < eps0.2)."""
+    return [
+        float(part) if part[:1].isdigit() else part for part in re.split(r"(\d+(?:\.\d+)?)", name)
     ]
-    lines += ["| " + " | ".join(formatted(row, key) for key in keys) + " |" for row in rows]
-    return "\n".join(lines) + "\n"
 
 
 def to_csv(rows: list[dict]) -> str:

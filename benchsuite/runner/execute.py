@@ -33,6 +33,7 @@ SUMMARY_FIGURES = (
     "best_success",
     "final_return",
     "human_steps",
+    "dataset_human_steps",
     "takeovers",
     "intervention_rate",
     "epsilon_hat",
@@ -55,6 +56,8 @@ PACKAGES = (
     "stable-baselines3",
     "pydantic",
     "optuna",
+    "minari",
+    "h5py",
 )
 
 
@@ -170,19 +173,28 @@ def _summary(spec: dict, status: str, result=None, error: str | None = None) -> 
             wall_s=result.wall_s,
             env_steps_per_s=result.env_steps / result.train_s if result.train_s else None,
         )
+        if result.compliance is not None:  # a recorded human's dataset counts as human effort
+            figures["dataset_human_steps"] = result.dataset_human_steps
+            figures["human_steps"] = result.compliance["human_steps"] + result.dataset_human_steps
     summary.update(figures)
     if error is not None:
         summary["error"] = error
     return summary
 
 
-def repro(command: list[str]) -> dict:
+def package_versions() -> dict[str, str | None]:
+    """The installed versions of the packages a result depends on (None: not installed)."""
+
     def package(name: str):
         try:
             return version(name)
         except PackageNotFoundError:
             return None
 
+    return {name: package(name) for name in PACKAGES}
+
+
+def repro(command: list[str]) -> dict:
     def git(*args: str):
         try:
             done = subprocess.run(
@@ -201,7 +213,7 @@ def repro(command: list[str]) -> dict:
     return {
         "git_sha": git("rev-parse", "HEAD"),
         "git_dirty": None if status is None else bool(status),
-        "packages": {name: package(name) for name in PACKAGES},
+        "packages": package_versions(),
         "python": platform.python_version(),
         "cpu": _cpu_name(),
         "host": platform.node(),
@@ -291,10 +303,19 @@ def execute_on_ray(
     must be shared by every node."""
     import ray
 
+    from benchsuite.datasets.store import DATASETS_VARIABLE
+
+    # Recorded humans read their datasets where this command does (a shared folder).
+    runtime_env = {"env_vars": {DATASETS_VARIABLE: os.environ.get(DATASETS_VARIABLE, "")}}
     if address is None:
-        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        ray.init(
+            num_cpus=workers,
+            include_dashboard=False,
+            log_to_driver=False,
+            runtime_env=runtime_env,
+        )
     else:
-        ray.init(address=address, log_to_driver=False)
+        ray.init(address=address, log_to_driver=False, runtime_env=runtime_env)
     try:
         remote = ray.remote(num_cpus=1)(_ray_run)
         pending = {

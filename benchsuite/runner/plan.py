@@ -2,7 +2,8 @@
 
 A run's hash covers only what affects its result: the task, the seed, the budget, the
 algorithm's full config (defaults filled in), the human's full config (None for algorithms
-that use no human, which therefore run once per task and seed) and the package version.
+that use no human, which therefore run once per task and seed; a recorded human's includes
+its dataset's content hash, so the datasets must exist to plan) and the package version.
 Display names (the suite's labels for algorithms and humans) are not hashed.
 """
 
@@ -58,9 +59,14 @@ class RunSpec:
         }
 
 
-def _full_human(spec: dict) -> dict:
+def _full_human(spec: dict, task: str) -> dict:
+    """The human's full config on `task`, with what its runs depend on beyond the suite's
+    words (a recorded human adds its dataset's content hash: `resolve`)."""
     cls = HUMANS.get(spec.get("model", "simulated"))
-    return cls.Config.model_validate(spec).model_dump(mode="json")
+    config = cls.Config.model_validate(spec)
+    if hasattr(cls, "resolve"):
+        config = cls.resolve(config, task)
+    return config.model_dump(mode="json")
 
 
 def plan(suite: Suite) -> list[RunSpec]:
@@ -70,7 +76,7 @@ def plan(suite: Suite) -> list[RunSpec]:
         for name, spec in suite.algorithms.items():
             config = validate_algorithm(spec, f"algorithms.{name}").model_dump(mode="json")
             humans = (
-                [(human, _full_human(h)) for human, h in suite.humans.items()]
+                [(human, _full_human(h, task)) for human, h in suite.humans.items()]
                 if algorithm_class(spec).uses_human
                 else [(None, None)]
             )

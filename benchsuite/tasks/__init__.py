@@ -1,5 +1,27 @@
 """Task families. A task makes seeded training envs, fixed evaluation goals and its expert."""
 
+import gymnasium as gym
+
 from benchsuite.tasks.base import Expert, Task
 
-__all__ = ["Expert", "Task"]
+
+def make_env(task: str, seed: int = 0, horizon: int | None = None) -> gym.Env:
+    """The training env of a registered task: the entry point of `env_spec`."""
+    from benchsuite.registry import TASKS
+
+    return TASKS.get(task).make_env(seed, horizon)
+
+
+def env_spec(task: Task, horizon: int | None = None) -> gym.envs.registration.EnvSpec:
+    """A Gymnasium spec that `gymnasium.make` turns into the task's env (recorded in datasets,
+    so that Minari's `recover_environment` works; Meta-World's own MT1 spec has a lambda as
+    its entry point, which Gymnasium cannot serialise)."""
+    return gym.envs.registration.EnvSpec(
+        id=f"benchsuite/{task.name}",
+        entry_point="benchsuite.tasks:make_env",
+        kwargs={"task": task.name, "horizon": horizon},
+        disable_env_checker=True,
+    )
+
+
+__all__ = ["Expert", "Task", "env_spec", "make_env"]

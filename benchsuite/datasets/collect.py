@@ -1,0 +1,182 @@
+"""Collection: one training run of an algorithm (PVP by default, as in the source paper) with
+a simulated human, every transition of it kept as a dataset of human interventions.
+
+A suite's `datasets:` section names recipes; `benchsuite run` collects the datasets its
+recorded humans need and that are missing, before it plans (a run's hash covers its dataset's
+content hash). A recipe collected twice on one machine gives the same content hash.
+"""
+
+import dataclasses
+import time
+from pathlib import Path
+
+from benchsuite import __version__
+from benchsuite.algorithms import algorithm_class, validate_algorithm
+from benchsuite.datasets.recipe import DatasetRecipe
+from benchsuite.datasets.store import (
+    Recording,
+    dataset_dir,
+    dataset_id,
+    read_dataset,
+    read_metadata,
+    write_dataset,
+)
+from benchsuite.errors import BadInput
+from benchsuite.registry import TASKS
+from benchsuite.runner.execute import package_versions
+from benchsuite.runner.store import Claim
+from benchsuite.tasks import env_spec
+from benchsuite.training import Budget, train
+
+WAIT_FOR_CLAIM_S = 2.0
+
+
+def collect(
+    task_name: str,
+    name: str,
+    recipe: DatasetRecipe,
+    budget: Budget,
+    root: Path,
+    force: bool = False,
+    on_progress=None,
+    exist_ok: bool = False,
+) -> Recording:
+    """Runs the recipe on the task and writes the dataset TASK/NAME under `root`. While
+    another process collects the same dataset (a claim file), this one waits for it; a
+    dataset that exists then is an error, or, with `exist_ok`, returned as it is."""
+    identifier = dataset_id(task_name, name)
+    made = made_by(recipe, budget)  # bad input is reported before anything else
+    claim = Claim(root / ".claims" / identifier)
+    while not claim.acquire():
+        time.sleep(WAIT_FOR_CLAIM_S)
+    try:
+        if dataset_dir(identifier, root).exists() and not force:
+            if exist_ok:
+                return read_dataset(identifier, root)
+            raise BadInput(f"dataset {identifier} already exists in {root} (--force replaces it)")
+        return _collect(task_name, name, made, root, force, on_progress)
+    finally:
+        claim.release()
+
+
+def made_by(recipe: DatasetRecipe, budget: Budget) -> dict:
+    """What a dataset records of how it was made: the collecting algorithm's and human's full
+    configs, the seed and the budget (a suite's recipe must match an existing dataset's)."""
+    algorithm = validate_algorithm(recipe.algorithm, "algorithm").model_dump(mode="json")
+    if not algorithm_class(algorithm).uses_human:
+        raise BadInput(f"algorithm {algorithm['algo']} uses no human: nothing to collect")
+    if recipe.env_steps is not None:
+        budget = dataclasses.replace(budget, env_steps=recipe.env_steps)
+    return {
+        "algorithm": algorithm,
+        "human": recipe.human.model_dump(mode="json"),
+        "seed": recipe.seed,
+        "budget": dataclasses.asdict(budget),
+    }
+
+
+def _collect(task_name: str, name: str, made: dict, root, force, on_progress) -> Recording:
+    identifier = dataset_id(task_name, name)
+    budget = Budget(**made["budget"])
+    human = made["human"]
+    task = TASKS.get(task_name)
+    _, result = train(
+        task,
+        made["algorithm"],
+        human,
+        budget,
+        made["seed"],
+        on_progress=on_progress,
+        record=True,
+    )
+    metadata = {
+        "description": (
+            f"{made['algorithm']['algo']} with a simulated human (epsilon {human['epsilon']}, "
+            f"kappa {human['kappa']}) on {task_name}, seed {made['seed']}, "
+            f"{budget.env_steps} steps"
+        ),
+        "task": task_name,
+        "name": name,
+        **made,
+        "compliance": result.compliance,
+        "curve": result.curve,
+        "wall_s": result.wall_s,
+        "packages": package_versions(),
+        "benchsuite": __version__,
+    }
+    return write_dataset(
+        identifier, result.recorded, env_spec(task, budget.horizon), metadata, root, force
+    )
+
+
+def needed(suite) -> list[tuple[str, str]]:
+    """(task, dataset name) of every dataset the suite's recorded humans read."""
+    names = sorted(
+        {spec["dataset"] for spec in suite.humans.values() if spec.get("model") == "dataset"}
+    )
+    return [(task, name) for task in suite.tasks for name in names]
+
+
+def missing(suite, root: Path) -> list[tuple[str, str]]:
+    """The needed datasets not in `root`. An error for one that no recipe of the suite makes,
+    and for an existing one that the suite's recipe would not make (another recipe under the
+    same name and version)."""
+    absent = []
+    budget = Budget(**suite.budget.model_dump())
+    for task, name in needed(suite):
+        identifier = dataset_id(task, name)
+        if not dataset_dir(identifier, root).exists():
+            absent.append((task, name))
+        elif name in suite.datasets:
+            recorded = read_metadata(identifier, root)
+            expected = made_by(suite.datasets[name], budget)
+            differ = [key for key, value in expected.items() if recorded.get(key) != value]
+            if differ:
+                raise BadInput(
+                    f"dataset {identifier} in {root} was made by another recipe than the "
+                    f"suite's datasets.{name} (they differ in {', '.join(differ)}); give the "
+                    "recipe a new version (-vN) or remove the old dataset"
+                )
+    unmade = sorted({name for _, name in absent if name not in suite.datasets})
+    if unmade:
+        raise BadInput(
+            f"suite {suite.name}: no dataset {', '.join(unmade)} in {root} and no recipe for it "
+            "in the suite's `datasets:` section; collect it with `benchsuite collect` or add "
+            "a recipe"
+        )
+    return absent
+
+
+def collect_missing(
+    suite, root: Path, absent: list[tuple[str, str]], workers: int, on_done=None
+) -> list[str]:
+    """Collects the `absent` datasets of a suite (`missing`) on `workers` processes; returns
+    the errors (empty when every one was written). `on_done(identifier, error)` as each ends."""
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from multiprocessing import get_context
+
+    from benchsuite.runner.execute import worker_init
+
+    budget = Budget(**suite.budget.model_dump())
+    errors = []
+    with ProcessPoolExecutor(
+        min(workers, len(absent)), mp_context=get_context("spawn"), initializer=worker_init
+    ) as pool:
+        futures = {
+            pool.submit(collect, task, name, suite.datasets[name], budget, root, exist_ok=True): (
+                task,
+                name,
+            )
+            for task, name in absent
+        }
+        for future in as_completed(futures):
+            identifier = dataset_id(*futures[future])
+            try:
+                future.result()
+                error = None
+            except Exception as failure:
+                error = f"{identifier}: {type(failure).__name__}: {failure}"
+                errors.append(error)
+            if on_done:
+                on_done(identifier, error)
+    return errors

@@ -1,0 +1,25 @@
+name: paper-replication
+description: >-
+  The source paper's experiment on Meta-World: PVP-TD3 against PVP_reweight-TD3 at 2:1, and
+  the ratio sweep 1:1 (pvp), 2:1, 3:1, 4:1, every run trained on one shared dataset of human
+  interventions per task (collected once by PVP-TD3 with the bench's slightly imperfect
+  simulated human, epsilon 0.05 and kappa 0.1); the agents then gather their own data online
+  without further human help. Three tasks, five seeds, 10,000 env steps per run. Measured
+  wall time: 56 min on 2 cores (the datasets 3.4 min), 2026-12-14.
+extends: base/meta-world.yaml
+seeds: 5
+datasets:
+  # One dataset per task, the same for every algorithm and seed: the paper's protocol, on data
+  # that no longer differs between runs. Collected by `benchsuite run` when missing.
+  pvp-imperfect-v0:
+    algorithm: {algo: pvp, bc_coef: 20}
+    human: {model: simulated, epsilon: 0.05, kappa: 0.1}
+    seed: 0
+humans:
+  recorded: {model: dataset, dataset: pvp-imperfect-v0}
+algorithms:
+  # The bench's PVP backbone (the reference code's BC term on human samples, bc_coef 20).
+  pvp: {algo: pvp, bc_coef: 20}
+  pvp_2to1: {algo: pvp_reweight, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 2.0}}
+  pvp_3to1: {algo: pvp_reweight, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 3.0}}
+  pvp_4to1: {algo: pvp_reweight, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 4.0}}
