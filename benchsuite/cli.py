@@ -717,6 +717,16 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number above 0, got {text}") from None
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"must be a number above 0, got {text}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="benchsuite", description=__doc__.splitlines()[0])
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
@@ -815,10 +825,13 @@ def build_parser() -> argparse.ArgumentParser:
     dataset_inspect = dataset.add_parser("inspect", help="a dataset's data-quality figures")
     dataset_inspect.add_argument("dataset", help="TASK/NAME-vN, e.g. reach-v3/pvp-v0")
     dataset_inspect.add_argument(
-        "--tolerance", type=float, default=0.1, help="expert agreement: L-inf distance"
+        "--tolerance", type=_positive_float, default=0.1, help="expert agreement: L-inf distance"
     )
     dataset_inspect.add_argument(
-        "--radius", type=float, default=0.05, help="goal coverage: distance to a played goal"
+        "--radius",
+        type=_positive_float,
+        default=0.05,
+        help="goal coverage: distance to a played goal",
     )
     dataset_list = dataset.add_parser("list", help="the datasets in RESULTS/datasets")
     for sub in (dataset_inspect, dataset_list):

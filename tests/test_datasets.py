@@ -342,6 +342,8 @@ def test_the_collect_and_dataset_commands(tmp_path):
     assert report["collection"]["bound_holds"] in (True, False)
     again = run_cli(*collect_args)
     assert again.returncode == 2 and "already exists" in again.stderr
+    negative = run_cli("dataset", "inspect", "reach-v3/cli-v0", "--radius", "-1")
+    assert negative.returncode == 2 and "--radius: must be a number above 0" in negative.stderr
     for flag, value, message in (
         ("--human", "{epsilon: 3}", "collect.human.epsilon"),
         ("--name", "no_version", "expected words and dashes, then -vN"),

@@ -49,6 +49,9 @@ def dataset_id(task: str, name: str) -> str:
 
 
 def dataset_dir(identifier: str, root: Path | None = None) -> Path:
+    task, _, name = identifier.partition("/")
+    if not re.match(r"^[A-Za-z0-9][-_A-Za-z0-9]*$", task) or not re.match(NAME_PATTERN, name):
+        raise BadInput(f"dataset {identifier!r}: expected TASK/NAME-vN (reach-v3/pvp-v0)")
     return (root or datasets_root()) / identifier
 
 
