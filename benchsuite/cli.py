@@ -14,6 +14,7 @@ from rich.table import Table
 from benchsuite.errors import BadInput
 from benchsuite.humans import make_human
 from benchsuite.humans.inspect import AGENTS
+from benchsuite.humans.simulated import task_rule
 from benchsuite.registry import ALGORITHMS, HUMANS, TASKS
 
 console = Console()
@@ -49,12 +50,17 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _installed_tasks() -> list:
+    """The registered tasks that can run here (an optional extra may be missing)."""
+    return [task for task in map(TASKS.get, TASKS.names()) if task.unavailable() is None]
+
+
 def cmd_experts(args: argparse.Namespace) -> int:
     from benchsuite.experts import measure_expert
 
     if args.episodes < 1:
         raise BadInput(f"--episodes must be at least 1, got {args.episodes}")
-    tasks = [TASKS.get(name) for name in (args.tasks or TASKS.names())]
+    tasks = [TASKS.get(name) for name in args.tasks] if args.tasks else _installed_tasks()
     reports = []
     with console.status("measuring experts") as status:
         for task in tasks:
@@ -141,9 +147,15 @@ def cmd_human_inspect(args: argparse.Namespace) -> int:
 def cmd_human_calibrate(args: argparse.Namespace) -> int:
     from benchsuite.humans.inspect import calibrate
 
-    tasks = [TASKS.get(name) for name in (args.tasks or TASKS.names())]
     spec = _human_spec(args)
-    make_human(spec, tasks[0], 0)  # validate before the long loop
+    if args.tasks:
+        tasks = [TASKS.get(name) for name in args.tasks]
+    else:  # the tasks whose actions the human's rule can judge
+        tasks = [t for t in _installed_tasks() if task_rule(spec.get("rule"), t) in t.rules]
+        if not tasks:
+            raise BadInput(f"--rule {spec['rule']}: no installed task has actions it can judge")
+    for task in tasks:  # validate before the long loop
+        make_human(spec, task, 0)
     rows = []
     with console.status("calibrating") as status:
         for task in tasks:

@@ -40,14 +40,17 @@ from benchsuite.algorithms.base import Algorithm
 from benchsuite.datasets.recipe import DatasetRecipe
 from benchsuite.datasets.store import NAME_PATTERN
 from benchsuite.errors import BadInput, UnknownName
+from benchsuite.humans.simulated import SimulatedHumanConfig, with_task_rule
 from benchsuite.registry import HUMANS, TASKS
 
 
 def _known_task(name: str) -> str:
     try:
-        TASKS.get(name)
+        reason = TASKS.get(name).unavailable()
     except UnknownName as error:
         raise ValueError(str(error)) from None
+    if reason is not None:
+        raise ValueError(reason)
     return name
 
 
@@ -143,6 +146,7 @@ def validate_suite(data: dict, path: Path, lines: dict[tuple, Any] | None = None
                 problems += found
     if not problems:
         problems += _check_recorded_humans(suite, path, lines)
+        problems += _check_rules_fit_tasks(suite, path, lines)
     if not problems and not suite.humans:
         for name, spec in suite.algorithms.items():
             if algorithm_class(spec).uses_human:
@@ -173,6 +177,34 @@ def _check_recorded_humans(suite: Suite, path: Path, lines: dict) -> list[str]:
                 f"dataset (humans: {', '.join(recorded)})"
             )
             problems.append(_located(path, lines, ("algorithms", name), message))
+    return problems
+
+
+def _check_rules_fit_tasks(suite: Suite, path: Path, lines: dict) -> list[str]:
+    """Every simulated human's rule (its own or each task's default), the recipes' humans
+    included, must judge each task's actions, with a threshold in that rule's range."""
+    humans = []
+    for name, spec in suite.humans.items():
+        if spec.get("model") == "dataset":
+            humans.append((("humans", name, "online"), spec.get("online")))
+        elif spec.get("model", "simulated") == "simulated":
+            humans.append((("humans", name), spec))
+    humans += [
+        (("datasets", name, "human"), recipe.human.model_dump())
+        for name, recipe in suite.datasets.items()
+    ]
+    problems: list[str] = []
+    for where, spec in humans:
+        if spec is None:
+            continue
+        config = SimulatedHumanConfig.model_validate(spec)
+        for task in suite.tasks:
+            try:
+                with_task_rule(config, TASKS.get(task))
+            except BadInput as error:
+                problem = _located(path, lines, where, f"{_dotted(where)}: {error}")
+                if problem not in problems:  # one per family for a threshold
+                    problems.append(problem)
     return problems
 
 

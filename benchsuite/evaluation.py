@@ -1,7 +1,8 @@
 """Evaluation: a deterministic policy alone on a task's fixed evaluation goals.
 
 An episode succeeds when `info["success"]` was 1 at any of its steps (Meta-World computes it
-per step and it can fall back to 0); the task envs report that as `info["is_success"]`.
+per step and it can fall back to 0); the task envs report that as `info["is_success"]`. A
+task's safety cost (`info["cost"]`, MetaDrive's crashes and leaving the road) is summed.
 """
 
 from collections.abc import Callable
@@ -21,20 +22,22 @@ class Episode:
     episode_return: float
     length: int
     steps_to_success: int | None  # first step (1-based) at which the task was solved
+    cost: float = 0.0  # the task's safety cost over the episode (0 for a task without one)
 
 
 def run_episode(env: gym.Env, policy: Policy, goal=None) -> Episode:
     obs, _ = env.reset(options={"goal": goal})
-    total, steps, first_success = 0.0, 0, None
+    total, cost, steps, first_success = 0.0, 0.0, 0, None
     done = False
     while not done:
         obs, reward, terminated, truncated, info = env.step(policy(obs))
         total += reward
+        cost += info.get("cost", 0.0)
         steps += 1
         if first_success is None and info["is_success"]:
             first_success = steps
         done = terminated or truncated
-    return Episode(first_success is not None, total, steps, first_success)
+    return Episode(first_success is not None, total, steps, first_success, cost)
 
 
 def evaluate(
@@ -54,3 +57,7 @@ def success_rate(episodes: list[Episode]) -> float:
 
 def mean_return(episodes: list[Episode]) -> float:
     return float(np.mean([e.episode_return for e in episodes]))
+
+
+def mean_cost(episodes: list[Episode]) -> float:
+    return float(np.mean([e.cost for e in episodes]))

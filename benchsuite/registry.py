@@ -85,4 +85,8 @@ ALGORITHMS = Registry(
     "algorithm", "benchsuite.algorithms", builtin_modules=("benchsuite.algorithms",)
 )
 HUMANS = Registry("human", "benchsuite.humans", builtin_modules=("benchsuite.humans",))
-TASKS = Registry("task", "benchsuite.tasks", builtin_modules=("benchsuite.tasks.metaworld",))
+TASKS = Registry(
+    "task",
+    "benchsuite.tasks",
+    builtin_modules=("benchsuite.tasks.metaworld", "benchsuite.tasks.metadrive"),
+)

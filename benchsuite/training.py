@@ -9,6 +9,7 @@ Algorithms drive the session; the session never calls into the algorithm except 
     session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation, record)
     algorithm.learn(session)        # loops `while session.running: session.step(action)`
     result = session.result()
+    session.close()
 """
 
 import math
@@ -22,7 +23,7 @@ import torch
 from benchsuite.algorithms import algorithm_class, make_algorithm
 from benchsuite.control import SharedControl
 from benchsuite.datasets.record import EpisodeRecorder
-from benchsuite.evaluation import evaluate, mean_return, success_rate
+from benchsuite.evaluation import evaluate, mean_cost, mean_return, success_rate
 from benchsuite.humans import make_human
 from benchsuite.tasks import Task
 
@@ -61,6 +62,7 @@ class RunResult:
     train_s: float  # wall time less evaluation
     episodes: list[dict] = field(default_factory=list)
     dataset_human_steps: int = 0  # human steps of a recorded human's dataset, not in compliance
+    train_cost: float | None = None  # the task's safety cost over all training steps
     recorded: list | None = None  # Minari episode buffers of the run (`record=True`)
 
 
@@ -111,6 +113,7 @@ class Session:
         self.curve: list[dict] = []
         self.train_log: list[dict] = []
         self.episodes: list[dict] = []
+        self.train_cost = 0.0 if task.has_cost else None
         self._episode_return, self._episode_steps = 0.0, 0
         self._started = time.perf_counter()
         self._eval_s = 0.0
@@ -154,6 +157,8 @@ class Session:
         self.env_steps += 1
         self._episode_steps += 1
         self._episode_return += float(reward)
+        if self.train_cost is not None:
+            self.train_cost += info["cost"]
         if terminated or truncated:
             self._finish_episode(bool(info.get("is_success", False)))
         else:
@@ -174,6 +179,10 @@ class Session:
         )
         self._episode_return, self._episode_steps = 0.0, 0
         self.obs, _ = self.env.reset()
+
+    def close(self) -> None:
+        """Closes the training env (a MetaDrive env ends its simulator process)."""
+        self.env.close()
 
     def log(self, **values: float | None) -> None:
         """A row of the training log (train.csv); a NaN or infinite value stops the run
@@ -210,6 +219,7 @@ class Session:
                 if self.human is not None
                 else None,
                 "train_s": train_s,
+                **({"cost": mean_cost(results)} if self.task.has_cost else {}),
                 **self.algorithm.curve_extras(),
             }
         )
@@ -231,6 +241,7 @@ class Session:
             train_s=wall - self._eval_s,
             episodes=self.episodes,
             dataset_human_steps=self.dataset_human_steps,
+            train_cost=self.train_cost,
             recorded=self.recorder.finish() if self.recorder is not None else None,
         )
 
@@ -263,5 +274,8 @@ def train(
     if getattr(human, "recording", None) is not None:
         algorithm.preload(human.recording)
     session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation, record)
-    algorithm.learn(session)
-    return algorithm, session.result(gamma)
+    try:
+        algorithm.learn(session)
+        return algorithm, session.result(gamma)
+    finally:
+        session.close()

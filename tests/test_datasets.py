@@ -15,12 +15,13 @@ from conftest import run_cli
 
 from benchsuite.algorithms.imitation import INTERVENTION
 from benchsuite.config import load_suite
-from benchsuite.datasets.collect import collect
+from benchsuite.datasets.collect import collect, made_by
 from benchsuite.datasets.quality import quality
 from benchsuite.datasets.recipe import DatasetRecipe
 from benchsuite.datasets.record import RECORD_FIELDS
 from benchsuite.datasets.store import DATASETS_VARIABLE, read_dataset, write_dataset
 from benchsuite.humans.rules import make_rule
+from benchsuite.humans.simulated import SimulatedHumanConfig
 from benchsuite.metrics import compliance_figures
 from benchsuite.registry import TASKS
 from benchsuite.runner.plan import plan
@@ -38,6 +39,13 @@ def root(tmp_path_factory):
     folder = tmp_path_factory.mktemp("datasets")
     collect("reach-v3", "pvp-test-v0", RECIPE, BUDGET, folder)
     return folder
+
+
+def test_a_recipe_records_the_rule_its_human_uses_on_the_task():
+    """A human that names no rule records the task's: the datasets made before rules had a
+    per-task default (rule: direction) still match their recipes, with the same hashes."""
+    made = made_by(DatasetRecipe(), Budget(), "reach-v3")
+    assert made["human"] == SimulatedHumanConfig(rule="direction").model_dump(mode="json")
 
 
 def test_a_collected_dataset_reloads_with_every_field_and_its_metadata(tmp_path, root):
@@ -163,12 +171,15 @@ def test_the_quality_figures_match_the_arrays(root):
     lengths = [len(list(group)) for episode in episodes for flag, group in groupby(episode) if flag]
     assert figures["takeover_length_mean"] == pytest.approx(np.mean(lengths))
     assert figures["takeover_length_max"] == max(lengths)
-    expert, rule = task.make_expert(), make_rule("direction")
+    advisor, rule = task.make_advisor(), make_rule("direction")
     human_rows = np.flatnonzero(takeover)
-    bad = [rule.violates(recording["actions"][i], expert(recording["obs"][i])) for i in human_rows]
+    bad = [rule.violates(recording["actions"][i], advisor(recording["obs"][i])) for i in human_rows]
     assert figures["human_violation_share"] == pytest.approx(np.mean(bad))
     assert 0.1 < figures["human_violation_share"] < 0.35  # the human's epsilon is 0.2
-    gaps = [np.abs(recording["actions"][i] - expert(recording["obs"][i])).max() for i in human_rows]
+    gaps = [
+        np.abs(recording["actions"][i] - advisor(recording["obs"][i]).action).max()
+        for i in human_rows
+    ]
     assert figures["expert_agreement"] == pytest.approx(np.mean(np.array(gaps) <= 0.1))
     assert figures["agent_violation_share"] == pytest.approx(recording["agent_violation"].mean())
     assert figures["episode_success"] == pytest.approx(recording["is_success"][ends].mean())

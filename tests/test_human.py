@@ -20,6 +20,7 @@ from benchsuite.humans.inspect import inspect_human, stand_in_agent
 from benchsuite.humans.rules import RULES, DirectionRule, GapRule, make_rule
 from benchsuite.metrics import compliance_figures
 from benchsuite.registry import TASKS
+from benchsuite.tasks import Advice
 
 HORIZON = 200  # shorter than the tasks' 500: more episodes (fresh starts) per run
 
@@ -109,53 +110,78 @@ def true_runs(flags, log):
 E = np.array([0.8, 0.0, 0.0, 0.0], dtype=np.float32)  # a fast expert motion along x, gripper 0
 
 
+def advice(action, std: float = 0.1) -> Advice:
+    """The expert's advice: `action`, from a Gaussian of `std` per dimension."""
+    action = np.asarray(action, dtype=np.float32)
+    return Advice(action, std=np.full(action.shape, std))
+
+
 def test_the_same_action_is_compliant_under_every_rule():
     for rule in RULES.values():
-        assert not rule.violates(E.copy(), E)
+        assert not rule.violates(E.copy(), advice(E))
 
 
 def test_a_slower_motion_the_expert_s_way_is_intention_not_a_gap():
     half = E * 0.5  # |a - e|_inf = 0.4 > 0.25 and |a - e|_2 = 0.4 > tolerance 0.3
-    assert not DirectionRule().violates(half, E)  # same direction: cosine 1
-    assert GapRule(threshold=0.25, norm="linf").violates(half, E)
-    assert make_rule("gap_linf").violates(half, E)
-    assert not make_rule("gap_l2").violates(half, E)  # 0.4 <= 0.5
+    assert not DirectionRule().violates(half, advice(E))  # same direction: cosine 1
+    assert GapRule(threshold=0.25, norm="linf").violates(half, advice(E))
+    assert make_rule("gap_linf").violates(half, advice(E))
+    assert not make_rule("gap_l2").violates(half, advice(E))  # 0.4 <= 0.5
 
 
 def test_the_opposite_direction_violates():
-    assert DirectionRule().violates(-E, E)
-    assert make_rule("gap_linf").violates(-E, E)
-    assert make_rule("gap_l2").violates(-E, E)
+    assert DirectionRule().violates(-E, advice(E))
+    assert make_rule("gap_linf").violates(-E, advice(E))
+    assert make_rule("gap_l2").violates(-E, advice(E))
 
 
 def test_a_small_motion_close_to_a_nearly_still_expert_is_accepted_whatever_its_direction():
     slow = np.array([0.1, 0.0, 0.0, 0.0])
     # cosine -1, but |a - e|_2 = 0.2 <= tolerance 0.3
-    assert not DirectionRule().violates(-slow, slow)
+    assert not DirectionRule().violates(-slow, advice(slow))
     # the same cosine with a gap beyond the tolerance violates
-    assert DirectionRule().violates(np.array([-0.3, 0.0, 0.0, 0.0]), slow)
+    assert DirectionRule().violates(np.array([-0.3, 0.0, 0.0, 0.0]), advice(slow))
 
 
 def test_the_gripper_is_judged_only_where_the_expert_s_is_decisive():
     close = np.array([0.5, 0.0, 0.0, 1.0])  # |e[3]| = 1 >= deadband 0.5
-    assert not DirectionRule().violates(np.array([0.5, 0.0, 0.0, 0.7]), close)
-    assert DirectionRule().violates(np.array([0.5, 0.0, 0.0, -1.0]), close)  # wrong sign
-    assert DirectionRule().violates(np.array([0.5, 0.0, 0.0, 0.0]), close)  # 0 is not closing
+    assert not DirectionRule().violates(np.array([0.5, 0.0, 0.0, 0.7]), advice(close))
+    assert DirectionRule().violates(np.array([0.5, 0.0, 0.0, -1.0]), advice(close))  # wrong sign
+    # 0 is not closing
+    assert DirectionRule().violates(np.array([0.5, 0.0, 0.0, 0.0]), advice(close))
     idle = np.array([0.5, 0.0, 0.0, 0.0])  # the expert's gripper is 0: not judged
-    assert not DirectionRule().violates(np.array([0.5, 0.0, 0.0, -1.0]), idle)
+    assert not DirectionRule().violates(np.array([0.5, 0.0, 0.0, -1.0]), advice(idle))
     weak = np.array([0.5, 0.0, 0.0, 0.4])  # below the deadband: not judged either
-    assert not DirectionRule().violates(np.array([0.5, 0.0, 0.0, -1.0]), weak)
+    assert not DirectionRule().violates(np.array([0.5, 0.0, 0.0, -1.0]), advice(weak))
 
 
 def test_gap_l2_and_gap_linf_differ_by_norm():
     expert = np.zeros(4)
     one_axis = np.array([0.3, 0.0, 0.0, 0.0])  # linf 0.3 > 0.25, l2 0.3 <= 0.5
-    assert make_rule("gap_linf").violates(one_axis, expert)
-    assert not make_rule("gap_l2").violates(one_axis, expert)
+    assert make_rule("gap_linf").violates(one_axis, advice(expert))
+    assert not make_rule("gap_l2").violates(one_axis, advice(expert))
     spread = np.full(4, 0.24)  # linf 0.24 <= 0.25, l2 0.48
-    assert not make_rule("gap_linf").violates(spread, expert)
-    assert not make_rule("gap_l2").violates(spread, expert)  # 0.48 <= 0.5
-    assert make_rule("gap_l2", 0.4).violates(spread, expert)  # 0.48 > 0.4
+    assert not make_rule("gap_linf").violates(spread, advice(expert))
+    assert not make_rule("gap_l2").violates(spread, advice(expert))  # 0.48 <= 0.5
+    assert make_rule("gap_l2", 0.4).violates(spread, advice(expert))  # 0.48 > 0.4
+
+
+def test_the_density_rule_thresholds_the_expert_s_gaussian_density():
+    # N(0, 0.1^2) in 2 dimensions peaks at 1 / (2 pi 0.01) = 15.9; density 0.05 lies at
+    # |z|^2 = 2 ln(15.9 / 0.05), |a - mean| = 0.339 along one axis.
+    rule, expert = make_rule("density"), advice([0.0, 0.0], std=0.1)
+    assert not rule.violates(np.array([0.33, 0.0]), expert)
+    assert rule.violates(np.array([0.35, 0.0]), expert)
+    assert rule.violates(np.array([0.25, 0.25]), expert)  # |a - mean| = 0.354
+    assert make_rule("density", 1.0).violates(np.array([0.25, 0.0]), expert)  # 15.9 e^-3.1 < 1
+    wide = advice([0.0, 0.0], std=1.0)  # peak 0.159: a wide expert accepts more
+    assert not rule.violates(np.array([1.0, 1.0]), wide)  # 0.159 e^-1 = 0.058
+    assert rule.violates(np.array([1.5, 1.0]), wide)  # 0.159 e^-1.625 = 0.031
+
+
+def test_the_density_rule_needs_a_gaussian_expert():
+    with pytest.raises(ValueError, match="Gaussian"):
+        make_rule("density").violates(E, Advice(E))  # a scripted expert: no std
 
 
 def test_make_rule_overrides_only_the_threshold():
@@ -166,13 +192,13 @@ def test_make_rule_overrides_only_the_threshold():
     assert strict.threshold == 0.95
     assert strict.tolerance == DirectionRule().tolerance
     assert RULES["direction"].threshold == 0.8  # the shared default is untouched
-    expert = np.array([1.0, 0.0, 0.0, 0.0])
+    expert = advice([1.0, 0.0, 0.0, 0.0])
     off_axis = np.array([0.45, 0.45 * math.tan(math.acos(0.9)), 0.0, 0.0])  # cosine 0.9
     assert not make_rule("direction").violates(off_axis, expert)  # 0.9 >= 0.8
     assert strict.violates(off_axis, expert)  # 0.9 < 0.95, gap 0.59 > 0.3
     loose = make_rule("gap_linf", 0.6)
     assert loose.norm == "linf"
-    assert not loose.violates(E * 0.5, E)
+    assert not loose.violates(E * 0.5, advice(E))
 
 
 # --- configuration ---------------------------------------------------------------------------

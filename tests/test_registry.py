@@ -102,11 +102,10 @@ def test_unknown_name_in_an_empty_or_long_registry(widgets):
     assert message.endswith(", ...")
 
 
-def test_builtin_tasks_are_the_50_metaworld_v3_tasks():
+def test_builtin_tasks_are_the_50_metaworld_v3_tasks_and_metadrive_s_safe_driving():
     names = TASKS.names()
-    assert len(names) == 50
-    assert set(names) == set(ALL_V3_ENVIRONMENTS)
-    assert all(name.endswith("-v3") for name in names)
+    assert len(names) == 51
+    assert set(names) == {*ALL_V3_ENVIRONMENTS, "metadrive-safe-v0"}
     assert all(TASKS.origin(name) == "benchsuite" for name in names)
     assert TASKS.get("reach-v3").name == "reach-v3"
     with pytest.raises(UnknownName, match="did you mean 'reach-v3'"):
@@ -179,8 +178,8 @@ def test_plugin_entries_are_listed_with_their_origin(plugin_site):
     assert task["origin"] == PLUGIN_DIST
     assert task["summary"] == "point-mass task, horizon 50"
 
-    # The plugin's task comes on top of the 50 built-in ones, which keep their origin.
-    assert len(entries["tasks"]) == 51
+    # The plugin's task comes on top of the 51 built-in ones, which keep their origin.
+    assert len(entries["tasks"]) == 52
     assert entries["tasks"]["reach-v3"]["origin"] == "benchsuite"
 
 
@@ -188,7 +187,7 @@ def test_plugin_entries_are_not_seen_without_the_plugin():
     result = _run_with_plugin(None, ["-m", "benchsuite.cli", "list", "--json"])
     assert result.returncode == 0, result.stderr
     tasks = [entry["name"] for entry in json.loads(result.stdout)["tasks"]]
-    assert "point-reach" not in tasks and len(tasks) == 50
+    assert "point-reach" not in tasks and len(tasks) == 51
 
 
 PLUGIN_TASK_CHECK = textwrap.dedent(

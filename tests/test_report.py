@@ -171,3 +171,21 @@ def test_humans_that_differ_in_noise_get_the_success_and_violations_plot(tmp_pat
     # A grid still running (bc has no run with kappa 0.4 yet) is plotted as far as it goes.
     partial = [s for s in summaries if not (s["algorithm"] == "bc" and "k0.4" in s["human"])]
     assert "human_noise.png" in {path.name for path in write_plots(tmp_path, partial)}
+
+
+def test_cost_columns_appear_only_where_a_run_has_a_safety_cost(results):
+    folder, table = results
+    plain = json.loads(run_cli("report", str(folder), "--format", "json").stdout)
+    assert all("train_cost" not in row and "eval_cost" not in row for row in plain)
+    for (_, _, seed), summary in table.items():
+        summary.update(train_cost=100.0 * seed, eval_cost=float(seed))
+        (folder / summary["run_id"] / "summary.json").write_text(json.dumps(summary))
+    rows = {
+        row["algorithm"]: row
+        for row in json.loads(run_cli("report", str(folder), "--format", "json").stdout)
+    }
+    assert rows["bc"]["train_cost"] == pytest.approx(np.mean([100.0 * s for s in SEEDS]))
+    assert rows["pvp"]["eval_cost"] == pytest.approx(np.mean(SEEDS))
+    assert run_cli("report", str(folder)).returncode == 0  # the table, and report.md
+    header = (folder / "report.md").read_text().splitlines()[2]
+    assert "| cost (train) | cost (eval) |" in header

@@ -15,7 +15,8 @@ from metaworld.policies import ENV_POLICY_MAP
 from benchsuite.evaluation import run_episode
 from benchsuite.registry import TASKS
 from benchsuite.tasks import Task
-from benchsuite.tasks.metaworld import DEFAULT_HORIZON
+from benchsuite.tasks.metaworld import DEFAULT_HORIZON, MetaWorldTask
+from benchsuite.training import Budget, train
 
 
 @pytest.mark.parametrize("name", sorted(ALL_V3_ENVIRONMENTS))
@@ -218,3 +219,38 @@ def test_expert_actions_stay_in_the_box_as_float32(name):
             break
     if name == "drawer-close-v3":
         assert raw_max > 1.0  # the raw Meta-World policy leaves the box here; ours does not
+
+
+class _CostPerStep(gym.Wrapper):
+    """A cost at every step: how fast the hand is told to move along x."""
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward, terminated, truncated, {**info, "cost": abs(float(action[0]))}
+
+
+class _ReachWithCost(MetaWorldTask):
+    has_cost = True
+
+    def make_env(self, seed, horizon=None):
+        return _CostPerStep(super().make_env(seed, horizon))
+
+
+def test_a_task_s_safety_cost_is_summed_over_training_and_each_evaluation():
+    """MetaDrive's cost is one such: the plumbing, checked on a costly reach-v3."""
+    task = _ReachWithCost("reach-v3")
+    budget = Budget(env_steps=120, eval_every=60, eval_episodes=2, horizon=30)
+    algorithm, result = train(task, {"algo": "expert"}, None, budget, seed=0)
+    env = task.make_env(0, 30)
+    costs = []
+    for goal in task.eval_goals(2):  # the expert alone, replayed: its evaluation cost
+        obs, _ = env.reset(options={"goal": goal})
+        total = 0.0
+        for _ in range(30):
+            obs, _, _, _, info = env.step(algorithm.act(obs))
+            total += info["cost"]
+        costs.append(total)
+    assert result.curve[-1]["cost"] == pytest.approx(np.mean(costs)) and max(costs) > 0
+    assert 0 < result.train_cost <= 120  # |action| <= 1
+    plain = train(TASKS.get("reach-v3"), {"algo": "expert"}, None, budget, seed=0)[1]
+    assert plain.train_cost is None and "cost" not in plain.curve[-1]

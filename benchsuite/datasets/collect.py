@@ -22,6 +22,7 @@ from benchsuite.datasets.store import (
     write_dataset,
 )
 from benchsuite.errors import BadInput
+from benchsuite.humans.simulated import SimulatedHuman
 from benchsuite.registry import TASKS
 from benchsuite.runner.execute import package_versions
 from benchsuite.runner.store import Claim
@@ -45,7 +46,7 @@ def collect(
     another process collects the same dataset (a claim file), this one waits for it; a
     dataset that exists then is an error, or, with `exist_ok`, returned as it is."""
     identifier = dataset_id(task_name, name)
-    made = made_by(recipe, budget)  # bad input is reported before anything else
+    made = made_by(recipe, budget, task_name)  # bad input is reported before anything else
     claim = Claim(root / ".claims" / identifier)
     while not claim.acquire():
         time.sleep(WAIT_FOR_CLAIM_S)
@@ -59,9 +60,10 @@ def collect(
         claim.release()
 
 
-def made_by(recipe: DatasetRecipe, budget: Budget) -> dict:
+def made_by(recipe: DatasetRecipe, budget: Budget, task: str) -> dict:
     """What a dataset records of how it was made: the collecting algorithm's and human's full
-    configs, the seed and the budget (a suite's recipe must match an existing dataset's)."""
+    configs (the human's rule on `task` written in), the seed and the budget (a suite's recipe
+    must match an existing dataset's)."""
     algorithm = validate_algorithm(recipe.algorithm, "algorithm").model_dump(mode="json")
     if not algorithm_class(algorithm).uses_human:
         raise BadInput(f"algorithm {algorithm['algo']} uses no human: nothing to collect")
@@ -69,7 +71,7 @@ def made_by(recipe: DatasetRecipe, budget: Budget) -> dict:
         budget = dataclasses.replace(budget, env_steps=recipe.env_steps)
     return {
         "algorithm": algorithm,
-        "human": recipe.human.model_dump(mode="json"),
+        "human": SimulatedHuman.resolve(recipe.human, task).model_dump(mode="json"),
         "seed": recipe.seed,
         "budget": dataclasses.asdict(budget),
     }
@@ -129,7 +131,7 @@ def missing(suite, root: Path) -> list[tuple[str, str]]:
             absent.append((task, name))
         elif name in suite.datasets:
             recorded = read_metadata(identifier, root)
-            expected = made_by(suite.datasets[name], budget)
+            expected = made_by(suite.datasets[name], budget, task)
             differ = [key for key, value in expected.items() if recorded.get(key) != value]
             if differ:
                 raise BadInput(

@@ -19,6 +19,7 @@ import numpy as np
 
 from benchsuite.datasets.store import Recording
 from benchsuite.humans.rules import make_rule
+from benchsuite.humans.simulated import SimulatedHumanConfig, with_task_rule
 from benchsuite.tasks import Task
 
 
@@ -52,23 +53,27 @@ def quality(
     coverage_radius: float = 0.05,
     reference_goals: int = 50,
 ) -> dict:
-    human = recording.metadata["human"]
-    rule = make_rule(human.get("rule", "direction"), human.get("threshold"))
-    expert = task.make_expert()
+    human = with_task_rule(SimulatedHumanConfig.model_validate(recording.metadata["human"]), task)
+    rule = make_rule(human.rule, human.threshold)
+    advisor = task.make_advisor()
     takeover = recording["takeover"]
     human_rows = np.flatnonzero(takeover)
     obs, actions = recording["obs"], recording["actions"]
-    expert_actions = np.array([expert(obs[row]) for row in human_rows]).reshape(
-        len(human_rows), actions.shape[1]
-    )
+    advice = [advisor(obs[row]) for row in human_rows]
+    expert_actions = np.array([a.action for a in advice]).reshape(len(human_rows), actions.shape[1])
     human_actions = actions[human_rows]
     violations = np.array(
-        [rule.violates(a, e) for a, e in zip(human_actions, expert_actions, strict=True)],
-        dtype=bool,
+        [rule.violates(a, e) for a, e in zip(human_actions, advice, strict=True)], dtype=bool
     )
     gaps = np.abs(human_actions - expert_actions).max(axis=1) if len(human_rows) else np.zeros(0)
     lengths = takeover_lengths(takeover, recording["episode_end"])
-    distances = goal_distances(recording.goals, task.eval_goals(reference_goals))
+    reference = task.eval_goals(reference_goals)
+    coverage = nearest = None
+    # A goal that is a point (Meta-World's positions) has a distance; a scenario's seed
+    # (MetaDrive's, held out from training by design) has none: no coverage figures.
+    if np.ndim(reference[0]):
+        distances = goal_distances(recording.goals, reference)
+        coverage, nearest = float(np.mean(distances <= coverage_radius)), float(np.mean(distances))
     ends = np.flatnonzero(recording["episode_end"])
 
     def mean(values) -> float | None:
@@ -90,9 +95,9 @@ def quality(
         "expert_distance": mean(np.linalg.norm(human_actions - expert_actions, axis=1)),
         "agent_violation_share": float(recording["agent_violation"].mean()),
         "missed_share": float(recording["missed"].mean()),
-        "goal_coverage": float(np.mean(distances <= coverage_radius)),
-        "nearest_goal_mean": float(np.mean(distances)),
-        "episode_success": float(recording["is_success"][ends].mean()),
+        "goal_coverage": coverage,
+        "nearest_goal_mean": nearest,
+        "episode_success": mean(recording["is_success"][ends]),
         "agreement_tolerance": agreement_tolerance,
         "coverage_radius": coverage_radius,
         "reference_goals": reference_goals,

@@ -20,14 +20,17 @@ def stand_in_agent(kind: str, task: Task, scale: float | None, seed: int) -> Pol
     rng = np.random.default_rng(seed + 1)
     expert = task.make_expert()
     scale = DEFAULT_SCALE.get(kind) if scale is None else scale
-    if kind == "random":
-        return lambda obs: rng.uniform(-1.0, 1.0, size=4).astype(np.float32)
+    if kind == "random":  # the expert's action only gives the action's shape
+        return lambda obs: rng.uniform(-1.0, 1.0, size=expert(obs).shape).astype(np.float32)
     if kind == "expert":
         return expert
     if kind == "noisy-expert":
-        return lambda obs: np.clip(expert(obs) + rng.normal(0.0, scale, 4), -1, 1).astype(
-            np.float32
-        )
+
+        def noisy(obs: np.ndarray) -> np.ndarray:
+            action = expert(obs)
+            return np.clip(action + rng.normal(0.0, scale, action.shape), -1, 1).astype(np.float32)
+
+        return noisy
     if kind == "slow-expert":
         return lambda obs: (expert(obs) * scale).astype(np.float32)
     raise ValueError(f"unknown stand-in agent {kind!r}; choose from {', '.join(AGENTS)}")

@@ -63,7 +63,8 @@ class RecordedHuman:
                 f"dataset {dataset_id(task, config.dataset)} has content hash {actual[:12]}, "
                 f"not the {config.content_hash[:12]} the suite pins"
             )
-        return config.model_copy(update={"content_hash": actual})
+        online = config.online and SimulatedHuman.resolve(config.online, task)
+        return config.model_copy(update={"content_hash": actual, "online": online})
 
     @property
     def acts_online(self) -> bool:

@@ -28,9 +28,10 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from benchsuite.errors import BadInput
 from benchsuite.humans.rules import make_rule
-from benchsuite.registry import HUMANS
-from benchsuite.tasks import Task
+from benchsuite.registry import HUMANS, TASKS
+from benchsuite.tasks import Advice, Task
 
 
 class FatigueConfig(BaseModel):
@@ -55,7 +56,9 @@ class SimulatedHumanConfig(BaseModel):
     false_alarm: float = Field(
         0.0, ge=0.0, le=1.0, description="probability of stepping in on a fine one"
     )
-    rule: Literal["direction", "gap_linf", "gap_l2"] = "direction"
+    rule: Literal["direction", "gap_linf", "gap_l2", "density"] | None = Field(
+        None, description="the intention rule C; None: the task's (direction on Meta-World)"
+    )
     threshold: float | None = Field(None, description="the rule's threshold; None: its default")
     mistake: Literal["uniform", "noise", "noop"] = "uniform"
     mistake_scale: float = Field(0.5, gt=0.0, description="std of the `noise` mistake")
@@ -68,17 +71,44 @@ class SimulatedHumanConfig(BaseModel):
 
     @model_validator(mode="after")
     def _threshold_in_range(self) -> "SimulatedHumanConfig":
-        if self.threshold is None:
-            return self
-        if self.rule == "direction" and not -1.0 <= self.threshold < 1.0:
-            raise ValueError(
-                f"threshold of rule 'direction' is a cosine in [-1, 1), got {self.threshold}"
-            )
-        if self.rule != "direction" and self.threshold <= 0.0:
-            raise ValueError(
-                f"threshold of rule {self.rule!r} is a distance > 0, got {self.threshold}"
-            )
+        if self.rule is not None:  # else checked once the task's rule is known
+            check_threshold(self.rule, self.threshold)
         return self
+
+
+def check_threshold(rule: str, threshold: float | None) -> None:
+    """A ValueError when `threshold` is out of `rule`'s range (None: the rule's default)."""
+    if threshold is None:
+        return
+    if rule == "direction" and not -1.0 <= threshold < 1.0:
+        raise ValueError(f"threshold of rule 'direction' is a cosine in [-1, 1), got {threshold}")
+    if rule != "direction" and threshold <= 0.0:
+        kind = "density" if rule == "density" else "distance"
+        raise ValueError(f"threshold of rule {rule!r} is a {kind} > 0, got {threshold}")
+
+
+def task_rule(rule: str | None, task: Task) -> str:
+    """The rule a human uses on `task`: its own, or the task's default."""
+    return rule or task.default_rule
+
+
+def with_task_rule(config: SimulatedHumanConfig, task: Task) -> SimulatedHumanConfig:
+    """The config with the rule it uses on `task` written in. A rule that cannot judge the
+    task's actions, or a threshold out of its range, is bad input."""
+    rule = task_rule(config.rule, task)
+    if rule not in task.rules:
+        raise BadInput(
+            f"rule {rule!r} cannot judge the actions of {task.name}; rules for "
+            f"{task.family} tasks: {', '.join(task.rules)}"
+        )
+    try:
+        check_threshold(rule, config.threshold)
+    except ValueError as error:
+        message = str(error)
+        if config.rule is None:
+            message += f" ({rule!r} is the default rule of {task.family} tasks)"
+        raise BadInput(message) from None
+    return config.model_copy(update={"rule": rule})
 
 
 HUMAN_STREAM = 1
@@ -104,14 +134,19 @@ class SimulatedHuman:
     Config = SimulatedHumanConfig
 
     def __init__(self, config: SimulatedHumanConfig, task: Task, seed: int):
-        self.config = config
+        self.config = config = with_task_rule(config, task)
         self.rule = make_rule(config.rule, config.threshold)
-        self.expert = task.make_expert()
+        self.advisor = task.make_advisor()
         self.rng = np.random.default_rng([seed, HUMAN_STREAM])
         self.workload = 0.0
         self.mistakes = 0
         self.unrealised_mistakes = 0
         self.reset()
+
+    @classmethod
+    def resolve(cls, config: SimulatedHumanConfig, task: str) -> SimulatedHumanConfig:
+        """The config with the rule it uses on `task` written in (planning hashes it)."""
+        return with_task_rule(config, TASKS.get(task))
 
     def reset(self) -> None:
         """A new episode: no takeover in progress (workload carries over)."""
@@ -121,7 +156,7 @@ class SimulatedHuman:
         self._pending: int | None = None
 
     def violates(self, obs: np.ndarray, action: np.ndarray) -> bool:
-        return self.rule.violates(action, self.expert(obs))
+        return self.rule.violates(action, self.advisor(obs))
 
     @property
     def epsilon_now(self) -> float:
@@ -134,17 +169,17 @@ class SimulatedHuman:
     def step(self, obs: np.ndarray, proposal: np.ndarray | None) -> HumanStep:
         """Judges the agent's proposal and decides; `proposal` None puts the human in full
         control (a demonstration): it acts, with its epsilon, and no decision is made."""
-        expert = self.expert(obs)
+        advice = self.advisor(obs)
         if proposal is None:
-            action = self._issue(expert)
+            action = self._issue(advice)
             self._update_workload(True)
-            return HumanStep(True, False, False, action, False, self.rule.violates(action, expert))
-        agent_violation = self.rule.violates(proposal, expert)
+            return HumanStep(True, False, False, action, False, self.rule.violates(action, advice))
+        agent_violation = self.rule.violates(proposal, advice)
         takeover, decision, step_in = self._gate(agent_violation)
         action, action_violation = None, False
         if takeover:
-            action = self._issue(expert)
-            action_violation = self.rule.violates(action, expert)
+            action = self._issue(advice)
+            action_violation = self.rule.violates(action, advice)
         self._update_workload(takeover)
         return HumanStep(takeover, decision, step_in, action, agent_violation, action_violation)
 
@@ -185,14 +220,14 @@ class SimulatedHuman:
         self._control_left = self.config.takeover_steps - 1
         self._compliant_streak = 0 if agent_violation else 1
 
-    def _issue(self, expert: np.ndarray) -> np.ndarray:
+    def _issue(self, advice: Advice) -> np.ndarray:
         if self.rng.random() >= self.epsilon_now:
-            return expert
+            return advice.action
         self.mistakes += 1
         tries = 1 if self.config.mistake == "noop" else self.config.mistake_tries
         for _ in range(tries):
-            mistake = self._draw_mistake(expert)
-            if self.rule.violates(mistake, expert):
+            mistake = self._draw_mistake(advice.action)
+            if self.rule.violates(mistake, advice):
                 return mistake
         self.unrealised_mistakes += 1
         return mistake

@@ -26,10 +26,15 @@ COLUMNS = {
     "intervention_rate": "psi",
     "violations_discounted": "S",
     "bound_held": "eq.7 held",
+    "train_cost": "cost (train)",
+    "eval_cost": "cost (eval)",
     "runs": "runs",
     "failed": "failed",
     "wall_s": "wall s",
 }
+
+COSTS = ("train_cost", "eval_cost")
+"""A task's safety cost (MetaDrive's): over training, and per episode at the final evaluation."""
 
 
 def load_summaries(results: Path) -> list[dict]:
@@ -80,6 +85,7 @@ def leaderboard(summaries: list[dict], vs: str | None = None) -> list[dict]:
             row["iqm_success"], row["ci_low"], row["ci_high"] = iqm_with_interval(matrix)
             for key in ("human_steps", "intervention_rate", "violations_discounted", "wall_s"):
                 row[key] = _mean(done, key)
+            row.update({key: _mean(done, key) for key in COSTS})
             row["mean_return"] = _mean(done, "final_return")
             checked = [run["bound_holds"] for run in done if run["bound_holds"] is not None]
             row["bound_held"] = float(np.mean(checked)) if checked else None
@@ -92,6 +98,10 @@ def leaderboard(summaries: list[dict], vs: str | None = None) -> list[dict]:
             comparable = key in matrices and base is not None and key[0] != vs
             if comparable and matrices[key].shape == base.shape:
                 row[f"P(> {vs})"] = probability_of_improvement(matrices[key], base)[0]
+    for key in COSTS:  # the columns of a task's safety cost only where some run has one
+        if all(row[key] is None for row in rows):
+            for row in rows:
+                del row[key]
     rows.sort(
         key=lambda row: -1.0 if row["iqm_success"] is None else row["iqm_success"], reverse=True
     )
@@ -127,6 +137,7 @@ def formatted(row: dict, key: str) -> str:
 def shown_columns(rows: list[dict]) -> list[str]:
     extra = [key for key in rows[0] if key.startswith("P(>") or key.endswith("baseline")]
     hidden = {"ci_low", "ci_high"} | (set() if any(r["human"] for r in rows) else {"human"})
+    hidden |= {key for key in COSTS if key not in rows[0]}
     return [key for key in (*COLUMNS, *extra) if key not in hidden]
 
 

@@ -42,6 +42,8 @@ SUMMARY_FIGURES = (
     "violations_discounted",
     "bound",
     "bound_holds",
+    "train_cost",
+    "eval_cost",
     "wall_s",
     "env_steps_per_s",
 )
@@ -58,6 +60,7 @@ PACKAGES = (
     "optuna",
     "minari",
     "h5py",
+    "metadrive-simulator",
 )
 
 
@@ -170,6 +173,8 @@ def _summary(spec: dict, status: str, result=None, error: str | None = None) -> 
             final_success=result.curve[-1]["success"],
             best_success=max(point["success"] for point in result.curve),
             final_return=result.curve[-1]["return"],
+            train_cost=result.train_cost,
+            eval_cost=result.curve[-1].get("cost"),
             wall_s=result.wall_s,
             env_steps_per_s=result.env_steps / result.train_s if result.train_s else None,
         )

@@ -2,7 +2,7 @@
 
 import gymnasium as gym
 
-from benchsuite.tasks.base import Expert, Task
+from benchsuite.tasks.base import Advice, Advisor, Expert, Task
 
 
 def make_env(task: str, seed: int = 0, horizon: int | None = None) -> gym.Env:
@@ -24,4 +24,4 @@ def env_spec(task: Task, horizon: int | None = None) -> gym.envs.registration.En
     )
 
 
-__all__ = ["Expert", "Task", "env_spec", "make_env"]
+__all__ = ["Advice", "Advisor", "Expert", "Task", "env_spec", "make_env"]

@@ -1,14 +1,18 @@
-"""The interface every task plugin implements (Meta-World's 50 tasks are the built-in ones).
+"""The interface every task plugin implements (Meta-World's 50 tasks are built in, MetaDrive's
+safe driving with the `metadrive` extra).
 
 Contract of the envs a task makes:
 - `reset(seed=s)` reseeds the env's own goal sampler; `reset(options={"goal": g})` starts an
-  episode on goal `g`, one of `eval_goals(n)`.
+  episode on goal `g`, one of `eval_goals(n)`;
 - every step's `info` has `success` (this step) and `is_success` (True once the episode has
-  succeeded at any step so far, the episode's success as the benchmark counts it).
+  succeeded at any step so far, the episode's success as the benchmark counts it);
+- a task with a safety cost (`has_cost`) puts each step's cost in `info["cost"]`; the benchmark
+  sums it per episode and reports it beside the human-intention violations.
 """
 
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -18,10 +22,27 @@ Expert = Callable[[np.ndarray], np.ndarray]
 """A scripted policy: observation in, an action inside the action box out."""
 
 
+@dataclass(frozen=True)
+class Advice:
+    """What the expert would do in one state: its action (inside the action box) and, for an
+    expert whose policy is a Gaussian, that Gaussian's std per action dimension."""
+
+    action: np.ndarray
+    std: np.ndarray | None = None
+
+
+Advisor = Callable[[np.ndarray], Advice]
+
+
 class Task(ABC):
     name: str
     family: str
     default_horizon: int
+    rules: tuple[str, ...] = ("gap_linf", "gap_l2")
+    """The intention rules that can judge this task's actions (humans/rules.py)."""
+    default_rule: str = "gap_linf"
+    """The rule of a simulated human that names none."""
+    has_cost: bool = False
 
     @abstractmethod
     def make_env(self, seed: int, horizon: int | None = None) -> gym.Env:
@@ -35,6 +56,15 @@ class Task(ABC):
     @abstractmethod
     def make_expert(self) -> Expert:
         """The task's scripted expert, its actions clipped to the action box."""
+
+    def make_advisor(self) -> Advisor:
+        """The expert as the simulated human consults it (a Gaussian expert overrides this)."""
+        expert = self.make_expert()
+        return lambda obs: Advice(expert(obs))
+
+    def unavailable(self) -> str | None:
+        """Why the task cannot run here (a missing optional dependency), or None."""
+        return None
 
     def describe(self) -> str:
         return f"{self.family} task, horizon {self.default_horizon}"

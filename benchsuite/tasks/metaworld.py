@@ -96,6 +96,8 @@ def _task_record(task_name: str, env_cls: type, rand_vec: np.ndarray) -> MetaWor
 class MetaWorldTask(Task):
     family = "metaworld"
     default_horizon = DEFAULT_HORIZON
+    rules = ("direction", "gap_linf", "gap_l2")
+    default_rule = "direction"
 
     def __init__(self, name: str):
         self.name = name

@@ -1,0 +1,103 @@
+"""MetaDrive's safe driving task (`metadrive-safe-v0`), the source paper's own environment, with
+the PVP reference's settings; installed by the `metadrive` extra
+(`pip install 'benchsuite[metadrive]'`, metadrive-simulator 0.4.3).
+
+- SafeMetaDriveEnv with lidar state observations (240 beams and the 4 nearest vehicles: the
+  observation MetaDrive's PPO expert reads, 275 values), actions (steering, throttle) in
+  [-1, 1]^2, traffic density 0.06, an episode ends out of route, horizon 1500;
+- training scenarios: the 50 from MetaDrive seed 100 (each training episode draws one);
+  evaluation: held-out scenarios from seed 1000 (`eval_goals(n)`: seeds 1000 .. 1000 + n - 1);
+- success: `arrive_dest`; the safety figure: MetaDrive's `cost` (1 per step crashed into a
+  vehicle or object, or out of the road), reported beside the human-intention violations;
+- the expert: MetaDrive's PPO expert (expert.py), a Gaussian policy; the simulated human's
+  default rule is `density`, the reference's trigger (the expert's density at the agent's
+  action below 0.05).
+
+The task registers without MetaDrive installed; using it without the extra is bad input.
+"""
+
+import importlib.metadata
+import sys
+
+from packaging.specifiers import SpecifierSet
+from packaging.version import Version
+
+from benchsuite.errors import BadInput
+from benchsuite.registry import TASKS
+from benchsuite.tasks.base import Advisor, Expert, Task
+
+PACKAGE = "metadrive-simulator"
+SUPPORTED = SpecifierSet(">=0.4.3,<0.5")  # the offline start (simulator.py) relies on 0.4's engine
+TRAINING_SCENARIOS = range(100, 150)
+EVAL_START = 1000
+MAX_EVAL_SCENARIOS = 1000
+INSTALL_HINT = "pip install 'benchsuite[metadrive]'"
+
+
+class MetaDriveTask(Task):
+    family = "metadrive"
+    default_horizon = 1500
+    rules = ("density", "gap_linf", "gap_l2")
+    default_rule = "density"
+    has_cost = True
+
+    def __init__(self, name: str, traffic_density: float):
+        self.name = name
+        # One MetaDrive config covers the training and the evaluation scenarios; which one an
+        # episode plays is the env's choice (env.py). MetaDrive builds each map when first used.
+        self.config = {
+            "start_seed": TRAINING_SCENARIOS.start,
+            "num_scenarios": EVAL_START + MAX_EVAL_SCENARIOS - TRAINING_SCENARIOS.start,
+            "traffic_density": traffic_density,
+            "out_of_route_done": True,
+            "vehicle_config": {"lidar": {"num_lasers": 240, "distance": 50, "num_others": 4}},
+        }
+
+    def unavailable(self) -> str | None:
+        try:
+            installed = importlib.metadata.version(PACKAGE)
+        except importlib.metadata.PackageNotFoundError:
+            if sys.version_info >= (3, 12):
+                return f"task {self.name} needs MetaDrive 0.4, which needs Python < 3.12"
+            return f"task {self.name} needs MetaDrive, which is not installed: {INSTALL_HINT}"
+        if Version(installed) not in SUPPORTED:
+            return f"task {self.name} needs {PACKAGE}{SUPPORTED}, found {installed}"
+        return None
+
+    def make_env(self, seed: int, horizon: int | None = None):
+        self._require()
+        from benchsuite.tasks.metadrive.env import MetaDriveEnv
+
+        return MetaDriveEnv(
+            self.config, TRAINING_SCENARIOS, horizon or self.default_horizon, seed=seed
+        )
+
+    def eval_goals(self, n: int) -> list[int]:
+        if n > MAX_EVAL_SCENARIOS:
+            raise BadInput(f"{self.name} has {MAX_EVAL_SCENARIOS} evaluation scenarios, not {n}")
+        return list(range(EVAL_START, EVAL_START + n))
+
+    def make_advisor(self) -> Advisor:
+        self._require()
+        from benchsuite.tasks.metadrive.expert import advise
+
+        return advise
+
+    def make_expert(self) -> Expert:
+        advisor = self.make_advisor()
+        return lambda obs: advisor(obs).action
+
+    def describe(self) -> str:
+        reason = self.unavailable()
+        return (
+            f"{self.family} safe driving, traffic {self.config['traffic_density']}, "
+            f"horizon {self.default_horizon}" + (f" ({reason})" if reason else "")
+        )
+
+    def _require(self) -> None:
+        reason = self.unavailable()
+        if reason is not None:
+            raise BadInput(reason)
+
+
+TASKS.add("metadrive-safe-v0", MetaDriveTask("metadrive-safe-v0", traffic_density=0.06))

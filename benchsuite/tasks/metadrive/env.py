@@ -1,0 +1,127 @@
+"""The Gymnasium env of a MetaDrive task: MetaDrive runs in a child process (simulator.py)
+and this env talks to it through a socket.
+
+Scenarios are the task's goals: `reset(seed=s)` reseeds the env's own scenario sampler, which
+draws each training episode's scenario from the task's training scenarios;
+`reset(options={"goal": g})` plays scenario `g` (an evaluation scenario). The child starts on
+the first reset, so an env made only for its spaces costs nothing.
+"""
+
+import contextlib
+import socket
+import subprocess
+import sys
+from multiprocessing.connection import Connection
+from typing import ClassVar
+
+import gymnasium as gym
+import numpy as np
+
+from benchsuite.tasks.metadrive import simulator
+
+OBSERVATION_SIZE = 275
+"""19 ego-state and navigation values, 240 lidar beams, 4 nearest vehicles x 4 values."""
+ANSWER_TIMEOUT_S = 300  # a start (about 3 s) or a step (milliseconds); longer means stuck
+
+
+class MetaDriveEnv(gym.Env):
+    metadata: ClassVar[dict] = {"render_modes": []}
+
+    def __init__(self, config: dict, scenarios: range, horizon: int, seed: int = 0):
+        self._config = config
+        self.scenarios = scenarios  # those of training episodes
+        start = config["start_seed"]
+        self._playable = range(start, start + config["num_scenarios"])
+        self.horizon = horizon
+        self.observation_space = gym.spaces.Box(0.0, 1.0, (OBSERVATION_SIZE,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self._scenario_rng = np.random.default_rng(seed)
+        self._connection = None
+        self._process = None
+        self.scenario: int | None = None
+        self._t = 0
+        self._cost = 0.0
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self._scenario_rng = np.random.default_rng(seed)
+        goal = (options or {}).get("goal")
+        if goal is None:
+            goal = self.scenarios[self._scenario_rng.integers(len(self.scenarios))]
+        if int(goal) != goal or int(goal) not in self._playable:
+            raise ValueError(f"scenario {goal!r}: expected a MetaDrive seed in {self._playable}")
+        self.scenario = int(goal)
+        self._t, self._cost = 0, 0.0
+        obs = self._call("reset", self.scenario)
+        return obs, {"scenario": self.scenario}
+
+    def step(self, action):
+        obs, reward, terminated, info = self._call("step", np.asarray(action, dtype=np.float32))
+        self._t += 1
+        self._cost += info["cost"]
+        info.update(
+            success=info["arrive_dest"],
+            is_success=info["arrive_dest"],  # an arrival ends the episode
+            total_cost=self._cost,
+            scenario=self.scenario,
+        )
+        truncated = not terminated and self._t >= self.horizon
+        return obs, reward, terminated, truncated, info
+
+    @property
+    def goal(self) -> int | None:
+        """The scenario (MetaDrive's seed) of the current episode."""
+        return self.scenario
+
+    def close(self):
+        if self._process is None:
+            return
+        with contextlib.suppress(OSError):  # the child may be gone already
+            self._connection.send(("close",))
+        try:
+            self._process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self._process.kill()
+            self._process.wait()
+        self._connection.close()
+        self._process = self._connection = None
+
+    def __del__(self):
+        if getattr(self, "_process", None) is not None:
+            self.close()
+
+    def _call(self, command: str, *args):
+        if self._process is None:
+            self._start()
+        self._connection.send((command, *args))
+        return self._receive()
+
+    def _start(self) -> None:
+        # A fresh interpreter, not multiprocessing's spawn: that one re-runs the user's main
+        # script in the child, which breaks any script without a __main__ guard.
+        ours, theirs = socket.socketpair()
+        try:
+            self._process = subprocess.Popen(
+                [sys.executable, "-m", simulator.__name__, str(theirs.fileno())],
+                pass_fds=[theirs.fileno()],
+                stdin=subprocess.DEVNULL,
+            )
+        finally:
+            theirs.close()
+        self._connection = Connection(ours.detach())
+        self._connection.send(self._config)
+        shape = self._receive()
+        if tuple(shape) != self.observation_space.shape:
+            raise RuntimeError(f"MetaDrive observes {shape}, expected {self.observation_space}")
+
+    def _receive(self):
+        if not self._connection.poll(ANSWER_TIMEOUT_S):
+            raise RuntimeError(f"MetaDrive did not answer within {ANSWER_TIMEOUT_S} s")
+        try:
+            status, payload = self._connection.recv()
+        except EOFError:
+            raise RuntimeError("the MetaDrive process ended unexpectedly") from None
+        if status == "error":
+            raise RuntimeError(f"MetaDrive failed:\n{payload}")
+        return payload
