@@ -18,8 +18,7 @@ functions; the intention rule and the expert are the dataset's human's and the t
 import numpy as np
 
 from benchsuite.datasets.store import Recording
-from benchsuite.humans.rules import make_rule
-from benchsuite.humans.simulated import SimulatedHumanConfig, with_task_rule
+from benchsuite.humans.simulated import SimulatedHuman, SimulatedHumanConfig
 from benchsuite.tasks import Task
 
 
@@ -53,17 +52,17 @@ def quality(
     coverage_radius: float = 0.05,
     reference_goals: int = 50,
 ) -> dict:
-    human = with_task_rule(SimulatedHumanConfig.model_validate(recording.metadata["human"]), task)
-    rule = make_rule(human.rule, human.threshold)
-    advisor = task.make_advisor()
+    human = SimulatedHuman(
+        SimulatedHumanConfig.model_validate(recording.metadata["human"]), task, 0
+    )
     takeover = recording["takeover"]
     human_rows = np.flatnonzero(takeover)
     obs, actions = recording["obs"], recording["actions"]
-    advice = [advisor(obs[row]) for row in human_rows]
+    advice = [human.advisor(obs[row]) for row in human_rows]
     expert_actions = np.array([a.action for a in advice]).reshape(len(human_rows), actions.shape[1])
     human_actions = actions[human_rows]
     violations = np.array(
-        [rule.violates(a, e) for a, e in zip(human_actions, advice, strict=True)], dtype=bool
+        [human.rule.violates(a, e) for a, e in zip(human_actions, advice, strict=True)], dtype=bool
     )
     gaps = np.abs(human_actions - expert_actions).max(axis=1) if len(human_rows) else np.zeros(0)
     lengths = takeover_lengths(takeover, recording["episode_end"])
