@@ -225,6 +225,8 @@ FIGURE_MEANINGS = {
     "violations_discounted": "S: mean discounted violations per completed episode (eq. 2)",
     "bound": "(kappa_joint_hat + epsilon_hat * psi) / (1 - gamma) (eq. 7)",
     "bound_holds": "S <= bound",
+    "bound_discounted": "eq. 7 with the shares weighted by gamma^t in each episode",
+    "bound_discounted_holds": "S <= bound_discounted (true for exact accounting)",
     "episodes": "completed episodes",
     "success_rate": "completed episodes solved under shared control",
     "unrealised_mistakes": "mistakes that no draw could make violate C",
@@ -313,13 +315,21 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from benchsuite.config import load_suite, run_count
 
     suite = load_suite(args.file, args.set)
+    rounds = suite.seed_rounds
+    seeds = f"{len(suite.seed_list)} seeds"
+    if rounds is not None:
+        seeds += (
+            f" in the first of up to {len(rounds.counts())} rounds of seeds ({rounds.counts()})"
+        )
     console.print(
         f"[green]valid[/]: suite {suite.name!r}, {run_count(suite)} runs: "
         f"{len(suite.tasks)} tasks x {len(suite.humans)} humans x {len(suite.algorithms)} "
-        f"algorithms x {len(suite.seeds)} seeds (an algorithm without a human runs once per "
+        f"algorithms x {seeds} (an algorithm without a human runs once per "
         f"task and seed), {suite.budget.env_steps} env steps each",
         highlight=False,
     )
+    for comparison in suite.comparisons():
+        console.print(f"decides: {comparison.label}", highlight=False)
     return 0
 
 
@@ -331,14 +341,48 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise BadInput("--address names a Ray cluster: use it with --executor ray")
     suite = load_suite(args.suite, args.set)
     with use_root(datasets_root(args.results)):  # for this command and its workers
-        return _run_suite(args, suite)
+        if suite.decide is None or args.dry_run:
+            return _run_suite(args, suite)
+        return _run_rounds(args, suite)
 
 
-def _run_suite(args: argparse.Namespace, suite) -> int:
+def _run_rounds(args: argparse.Namespace, suite) -> int:
+    """A suite that decides comparisons: its rounds of seeds, the verdicts after each."""
+    from pathlib import Path
+
+    from benchsuite.report.comparisons import correction
+    from benchsuite.report.document import comparison_cells, describe_correction
+    from benchsuite.report.render import comparisons_table
+    from benchsuite.runner.rounds import run_rounds
+
+    results = Path(args.results).resolve() / suite.name
+    first_round = True
+
+    def one_round(round_suite) -> int:
+        nonlocal first_round
+        status = _run_suite(args, round_suite, force=args.force and first_round)
+        first_round = False  # --force redoes each run once, not once per round
+        return status
+
+    def verdicts(record: dict, entries: list[dict]) -> None:
+        console.print(
+            f"round of {record['rounds'][-1]['seeds']} seeds: verdicts, "
+            + describe_correction(correction(record["alpha"], len(entries), record["looks"])),
+            highlight=False,
+        )
+        console.print(comparisons_table([comparison_cells(e) for e in entries]))
+        if record["stopped"]:
+            console.print(record["stopped"], highlight=False)
+
+    return run_rounds(suite, results, one_round, verdicts)
+
+
+def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> int:
     import multiprocessing
     import os
     from pathlib import Path
 
+    from benchsuite.report.runs import conflicts_with_folder
     from benchsuite.runner.display import RunDisplay
     from benchsuite.runner.execute import execute, execute_on_ray, status_of, to_execute
     from benchsuite.runner.plan import plan
@@ -350,8 +394,19 @@ def _run_suite(args: argparse.Namespace, suite) -> int:
     if not _ensure_datasets(suite, workers):
         return 1
     runs = plan(suite)
-    chosen = to_execute(runs, results, args.force, args.retry_failed)
+    force = args.force if force is None else force
+    chosen = to_execute(runs, results, force, args.retry_failed)
+    for conflict in conflicts_with_folder([run.as_dict() for run in runs], results):
+        errors.print(
+            f"[yellow]warning:[/] {results}: {conflict}; `report` will refuse to mix them "
+            "(report with --suite FILE or --latest)",
+            highlight=False,
+        )
     if args.dry_run:
+        if suite.seed_rounds is not None:
+            console.print(
+                f"rounds of seeds {suite.seed_rounds.counts()} until decided; the first round:"
+            )
         table = Table(
             title=f"suite {suite.name}: {len(runs)} runs, {len(chosen)} to run, "
             f"results in {results}"
@@ -545,69 +600,59 @@ def cmd_dataset_list(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from benchsuite.report.leaderboard import (
-        COLUMNS,
-        compare_to_baseline,
-        formatted,
-        leaderboard,
-        load_summaries,
-        ranking_by_human,
-        shown_columns,
-        to_csv,
-        to_json,
-        to_markdown,
-    )
-    from benchsuite.runner.store import write_text
+    from benchsuite.report.comparisons import design
+    from benchsuite.report.document import build_report, default_out, to_markdown
+    from benchsuite.report.leaderboard import leaderboard
+    from benchsuite.report.runs import choose_runs, load_runs
+    from benchsuite.runner.rounds import read_rounds
+    from benchsuite.runner.store import write_json, write_text
 
+    if args.suite and args.latest:
+        raise BadInput("--suite and --latest choose the runs two ways: give one of them")
+    if args.set and not args.suite:
+        raise BadInput("--set overrides a value of --suite FILE: give the suite too")
+    suite = None
+    if args.suite:
+        from benchsuite.config import load_suite
+
+        suite = load_suite(args.suite, args.set)
     results = Path(args.results)
-    summaries = load_summaries(results)
-    rows = leaderboard(summaries, args.vs)
+    runs, notes = choose_runs(results, suite, args.latest)
+    rounds = read_rounds(results)
+    algorithms = sorted({run.summary["algorithm"] for run in runs})
+    comparisons, alpha, looks = design(args.vs or [], suite, rounds, algorithms)
+    baseline = None
     if args.baseline:
-        compare_to_baseline(rows, leaderboard(load_summaries(Path(args.baseline))))
-    seeds = len({s["seed"] for s in summaries})
-    tasks = sorted({s["task"] for s in summaries})
-    title = (
-        f"{results.name}: {len(summaries)} runs, {len(tasks)} tasks ({', '.join(tasks)}), "
-        f"{seeds} seeds; IQM of final success over runs x tasks, 95% stratified bootstrap"
-    )
-    from benchsuite.report.plots import write_plots
+        baseline = leaderboard([run.summary for run in load_runs(Path(args.baseline))])
+    report = build_report(results, runs, comparisons, alpha, looks, rounds, baseline, notes)
+    out = Path(args.out) if args.out else default_out(results)
+    if out != results / "report" and not args.out:
+        console.print(f"{results} is committed: the report goes to {out} (--out chooses)")
+    plots = []
+    if not args.no_plots:
+        from benchsuite.report.plots import write_plots
 
-    plots = write_plots(results, summaries)
-    markdown = to_markdown(rows, title)
-    markdown += "\n" + "".join(f"![{p.stem}]({p.name})\n" for p in plots)
-    write_text(results / "report.md", markdown)
+        with console.status(f"drawing the plots into {out}"):
+            plots = write_plots(out, runs, report)
+    markdown = to_markdown(report, [p.name for p in plots])
+    write_text(out / "report.md", markdown)
+    write_json(out / "report.json", report)
     if args.format == "markdown":
         print(markdown, end="")
     elif args.format == "csv":
-        print(to_csv(rows), end="")
+        from benchsuite.report.render import leaderboard_csv
+
+        print(leaderboard_csv(report["leaderboard"]), end="")
     elif args.format == "json":
-        print(to_json(rows))
+        print(json.dumps(report, indent=2, allow_nan=False))
     else:
-        table = Table(title=title)
-        keys = shown_columns(rows)
-        for key in keys:
-            table.add_column(
-                COLUMNS.get(key, key), justify="left" if key in ("algorithm", "human") else "right"
-            )
-        for row in rows:
-            table.add_row(*(formatted(row, key) for key in keys))
-        console.print(table)
-        ranking = ranking_by_human(rows)
-        if ranking:
-            by_human = Table(title="ranking by human: IQM of final success (rank), S")
-            for column in ranking[0]:
-                by_human.add_column(column)
-            for line in ranking[1]:
-                by_human.add_row(*line)
-            console.print(by_human)
-        below = [row["algorithm"] for row in rows if row.get("below_baseline")]
-        if below:
-            console.print(
-                "[bold red]below the baseline[/] (the new 95% interval lies entirely under the "
-                f"baseline's): {', '.join(below)}"
-            )
+        from benchsuite.report.render import print_report
+
+        print_report(console, report)
         console.print(
-            f"written to {results / 'report.md'}, plots: " + ", ".join(p.name for p in plots)
+            f"written to {out}: report.md, report.json"
+            + (f", {len(plots)} plots" if plots else ""),
+            highlight=False,
         )
     return 0
 
@@ -852,14 +897,35 @@ def build_parser() -> argparse.ArgumentParser:
     dataset_inspect.set_defaults(handler=cmd_dataset_inspect)
     dataset_list.set_defaults(handler=cmd_dataset_list)
 
-    report = commands.add_parser("report", help="the leaderboard of a results folder")
+    report = commands.add_parser(
+        "report", help="the leaderboard, comparisons and plots of a results folder"
+    )
     report.add_argument("results", help="a suite's results folder, e.g. results/smoke")
-    report.add_argument("--format", choices=("table", "markdown", "csv", "json"), default="table")
-    report.add_argument("--vs", metavar="ALGO", help="add the probability of improvement over ALGO")
+    report.add_argument(
+        "--format",
+        choices=("table", "markdown", "csv", "json"),
+        default="table",
+        help="what is printed (report.md and report.json are written in any case)",
+    )
+    report.add_argument(
+        "--vs",
+        action="append",
+        metavar="ALGO",
+        help="compare every other algorithm with ALGO (repeatable); default: the suite's decide:",
+    )
     report.add_argument(
         "--baseline",
         metavar="DIR",
         help="a baseline results folder: its intervals beside the new ones",
+    )
+    report.add_argument(
+        "--out", metavar="OUT", help="where report.md, report.json and plots go (RESULTS/report)"
+    )
+    report.add_argument("--no-plots", action="store_true", help="write no plots")
+    report.add_argument("--suite", metavar="FILE", help="report exactly the runs FILE plans now")
+    report.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    report.add_argument(
+        "--latest", action="store_true", help="the newest config of each label, the rest dropped"
     )
     report.set_defaults(handler=cmd_report)
 

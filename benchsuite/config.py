@@ -4,7 +4,8 @@ and errors that name the file, the line, the field path, what was expected and c
     name: smoke                       # results go to <results>/<name>/
     description: one line
     extends: base.yaml                # optional: a base suite this one overrides, key by key
-    seeds: [0, 1, 2]                  # or an integer count (3 means [0, 1, 2])
+    seeds: [0, 1, 2]                  # or a count (3 means [0, 1, 2]), or rounds of seeds:
+                                      # {min: 5, max: 20, step: 5} with decide: (docs/suites.md)
     budget: {env_steps: 10000, eval_every: 2000, eval_episodes: 10, human_steps: null}
     tasks: [reach-v3, drawer-close-v3]
     humans:     {careful: {model: simulated, epsilon: 0.0, kappa: 0.0}}
@@ -13,6 +14,9 @@ and errors that name the file, the line, the field path, what was expected and c
       pvp_2to1: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 2.0}}
     datasets:                         # optional: recipes of the datasets recorded humans read
       pvp-imperfect-v0: {algorithm: {algo: pvp}, human: {epsilon: 0.05, kappa: 0.1}, seed: 0}
+    decide:                           # optional: the comparisons the suite is run to decide
+      alpha: 0.05                     # family-wise error rate over comparisons and rounds
+      comparisons: [{algorithm: pvp_2to1, vs: pvp}]
 
 Nothing runs until the whole suite is valid: `load_suite` raises one BadInput listing every
 problem found.
@@ -28,11 +32,14 @@ from pydantic import (
     AfterValidator,
     BaseModel,
     ConfigDict,
+    Discriminator,
     Field,
     StrictInt,
     StringConstraints,
+    Tag,
     ValidationError,
     field_validator,
+    model_validator,
 )
 
 from benchsuite.algorithms import algorithm_class
@@ -66,6 +73,92 @@ class SuiteBudget(BaseModel):
     human_steps: int | None = Field(None, gt=0, description="cap on human-controlled steps")
     horizon: int | None = Field(None, gt=0, description="episode length; null: the task's")
     end_on_success: bool = Field(False, description="training episodes end at their first success")
+    eval_until_success: bool = Field(
+        False,
+        description="evaluation episodes end at their first success: the same success, the "
+        "return up to it (the default plays the full horizon, the paper's return)",
+    )
+
+
+class SeedRounds(BaseModel):
+    """Seeds in rounds: `min` seeds first, then `step` more to every cell until each of the
+    suite's comparisons (`decide:`) is resolved or `max` seeds are run. Seeds are 0 .. n-1."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    min: int = Field(gt=0, description="seeds of the first round")
+    max: int = Field(gt=0, description="the most seeds a cell gets")
+    step: int = Field(gt=0, description="seeds added to every cell per round")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "SeedRounds":
+        if self.max < self.min:
+            raise ValueError(f"max ({self.max}) must not be below min ({self.min})")
+        return self
+
+    def counts(self) -> list[int]:
+        """The number of seeds of each round: min, min + step, ..., max."""
+        return [*range(self.min, self.max, self.step), self.max]
+
+
+class Comparison(BaseModel):
+    """One comparison the report decides: `algorithm` minus `vs` in IQM of final success. A
+    side that lists several algorithms stands for the best of them (the highest IQM, chosen
+    again in every bootstrap resample)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    algorithm: str | list[str] = Field(description="an algorithm of the suite, or a group")
+    vs: str | list[str] = Field(description="the reference: an algorithm, or a group")
+    name: str | None = Field(None, description="how the report calls it")
+
+    def members(self) -> tuple[list[str], list[str]]:
+        return _as_list(self.algorithm), _as_list(self.vs)
+
+    @property
+    def label(self) -> str:
+        if self.name:
+            return self.name
+        x, y = self.members()
+        return f"{_side_label(x)} vs {_side_label(y)}"
+
+
+def _as_list(side: str | list[str]) -> list[str]:
+    return [side] if isinstance(side, str) else list(side)
+
+
+def _side_label(members: list[str]) -> str:
+    return members[0] if len(members) == 1 else f"best of ({', '.join(members)})"
+
+
+class Decide(BaseModel):
+    """The comparisons a suite is run to decide, and their family-wise error rate."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    alpha: float = Field(0.05, gt=0.0, lt=1.0, description="family-wise error rate")
+    vs: str | None = Field(None, description="every other algorithm against this one")
+    comparisons: list[Comparison] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _something(self) -> "Decide":
+        if self.vs is None and not self.comparisons:
+            raise ValueError("name a reference (vs: ALGO) or comparisons: [...]")
+        return self
+
+    def expanded(self, algorithms: list[str]) -> list[Comparison]:
+        """The comparisons, `vs` spelt out against each other algorithm."""
+        if self.vs is None:
+            return list(self.comparisons)
+        against = [Comparison(algorithm=a, vs=self.vs) for a in algorithms if a != self.vs]
+        return against + self.comparisons
+
+
+def _seeds_kind(value) -> str:
+    """Which form `seeds:` takes, so that an error speaks of that form only."""
+    if isinstance(value, dict | SeedRounds):
+        return "rounds"
+    return "count" if isinstance(value, int) else "list"
 
 
 class Suite(BaseModel):
@@ -73,7 +166,12 @@ class Suite(BaseModel):
 
     name: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
     description: str = ""
-    seeds: list[StrictInt] | StrictInt
+    seeds: Annotated[
+        Annotated[list[StrictInt], Tag("list")]
+        | Annotated[StrictInt, Tag("count")]
+        | Annotated[SeedRounds, Tag("rounds")],
+        Discriminator(_seeds_kind),
+    ]
     budget: SuiteBudget
     tasks: list[TaskName] = Field(min_length=1)
     humans: dict[str, dict[str, Any]] = Field(default_factory=dict)
@@ -81,6 +179,24 @@ class Suite(BaseModel):
     datasets: dict[Annotated[str, StringConstraints(pattern=NAME_PATTERN)], DatasetRecipe] = Field(
         default_factory=dict, description="recipes of the datasets that recorded humans read"
     )
+    decide: Decide | None = Field(None, description="the comparisons the suite decides")
+
+    @property
+    def seed_rounds(self) -> SeedRounds | None:
+        return self.seeds if isinstance(self.seeds, SeedRounds) else None
+
+    @property
+    def seed_list(self) -> list[int]:
+        """The seeds a plan of the suite runs (the first round's with rounds of seeds)."""
+        rounds = self.seed_rounds
+        return list(range(rounds.min)) if rounds else self.seeds
+
+    def with_seeds(self, count: int) -> "Suite":
+        """The suite with seeds 0 .. count-1 (one round of a suite with rounds of seeds)."""
+        return self.model_copy(update={"seeds": list(range(count))})
+
+    def comparisons(self) -> list[Comparison]:
+        return self.decide.expanded(list(self.algorithms)) if self.decide else []
 
     @field_validator("tasks")
     @classmethod
@@ -92,7 +208,9 @@ class Suite(BaseModel):
 
     @field_validator("seeds")
     @classmethod
-    def _seed_list(cls, seeds: list[int] | int) -> list[int]:
+    def _seed_list(cls, seeds: list[int] | int | SeedRounds) -> list[int] | SeedRounds:
+        if isinstance(seeds, SeedRounds):
+            return seeds
         if isinstance(seeds, int):
             if seeds < 1:
                 raise ValueError("a seed count must be at least 1")
@@ -147,6 +265,7 @@ def validate_suite(data: dict, path: Path, lines: dict[tuple, Any] | None = None
     if not problems:
         problems += _check_recorded_humans(suite, path, lines)
         problems += _check_rules_fit_tasks(suite, path, lines)
+        problems += _check_decide(suite, path, lines)
     if not problems and not suite.humans:
         for name, spec in suite.algorithms.items():
             if algorithm_class(spec).uses_human:
@@ -208,6 +327,45 @@ def _check_rules_fit_tasks(suite: Suite, path: Path, lines: dict) -> list[str]:
     return problems
 
 
+def _check_decide(suite: Suite, path: Path, lines: dict) -> list[str]:
+    """The comparisons name algorithms of the suite, and no side holds its other side's;
+    rounds of seeds need comparisons to decide."""
+    if suite.decide is None:
+        if suite.seed_rounds is not None:
+            message = (
+                "seeds: rounds of seeds add seeds until the suite's comparisons are decided; "
+                "name them in decide: (for example decide: {vs: ALGO})"
+            )
+            return [_located(path, lines, ("seeds",), message)]
+        return []
+    known = list(suite.algorithms)
+    problems = []
+
+    def unknown(name: str, where: tuple) -> None:
+        if name not in known:
+            close = difflib.get_close_matches(name, known, n=2, cutoff=0.5)
+            hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+            message = (
+                f"{_dotted(where)}: unknown algorithm {name!r}{hint} (known: {', '.join(known)})"
+            )
+            problems.append(_located(path, lines, where, message))
+
+    if suite.decide.vs is not None:
+        unknown(suite.decide.vs, ("decide", "vs"))
+    for index, comparison in enumerate(suite.decide.comparisons):
+        where = ("decide", "comparisons", index)
+        x, y = comparison.members()
+        for side, members in (("algorithm", x), ("vs", y)):
+            for name in members:
+                unknown(name, (*where, side))
+        if set(x) & set(y):
+            shared = ", ".join(sorted(set(x) & set(y)))
+            problems.append(
+                _located(path, lines, where, f"{_dotted(where)}: {shared} on both sides")
+            )
+    return problems
+
+
 def run_count(suite: Suite) -> int:
     """tasks x humans x algorithms x seeds, an algorithm without a human counted once per
     task and seed."""
@@ -215,7 +373,7 @@ def run_count(suite: Suite) -> int:
         len(suite.humans) if algorithm_class(spec).uses_human else 1
         for spec in suite.algorithms.values()
     )
-    return per_task_seed * len(suite.tasks) * len(suite.seeds)
+    return per_task_seed * len(suite.tasks) * len(suite.seed_list)
 
 
 def _check_human(spec, where: tuple, path: Path, lines: dict) -> list[str]:
@@ -275,7 +433,11 @@ def _data_path(loc: tuple, model) -> tuple:
     path, current = [], model
     for part in loc:
         options = _models_in(current)
-        if isinstance(part, str) and part not in _field_names(options) and _is_tag(part, options):
+        if (
+            isinstance(part, str)
+            and part not in _field_names(options)
+            and (_is_tag(part, options) or part in _union_tags(current))
+        ):
             continue
         path.append(part)
         if isinstance(part, str) and part in _field_names(options):
@@ -320,6 +482,16 @@ def _field_annotation(models: list[type[BaseModel]], part):
         if isinstance(part, str) and part in model.model_fields:
             return model.model_fields[part].annotation
     return None
+
+
+def _union_tags(annotation) -> set[str]:
+    """The tags of a union whose members are told apart by a function (`seeds:`)."""
+    return {
+        meta.tag
+        for arg in typing.get_args(annotation)
+        for meta in getattr(arg, "__metadata__", ())
+        if isinstance(meta, Tag)
+    }
 
 
 def _is_tag(part: str, models: list[type[BaseModel]]) -> bool:

@@ -1,7 +1,9 @@
 """Evaluation: a deterministic policy alone on a task's fixed evaluation goals.
 
 An episode succeeds when `info["success"]` was 1 at any of its steps (Meta-World computes it
-per step and it can fall back to 0); the task envs report that as `info["is_success"]`. A
+per step and it can fall back to 0); the task envs report that as `info["is_success"]`. An
+evaluation may end each episode at its first success (`eval_until_success`): the success rate
+is the same, the steps after it are not played, and the return is the return up to it. A
 task's safety cost (`info["cost"]`, MetaDrive's crashes and leaving the road) is summed.
 """
 
@@ -25,7 +27,9 @@ class Episode:
     cost: float = 0.0  # the task's safety cost over the episode (0 for a task without one)
 
 
-def run_episode(env: gym.Env, policy: Policy, goal=None) -> Episode:
+def run_episode(env: gym.Env, policy: Policy, goal=None, until_success: bool = False) -> Episode:
+    """One episode on `goal`; with `until_success` it ends at its first success (the success
+    is the same, its return and cost are those up to that step)."""
     obs, _ = env.reset(options={"goal": goal})
     total, cost, steps, first_success = 0.0, 0.0, 0, None
     done = False
@@ -36,17 +40,22 @@ def run_episode(env: gym.Env, policy: Policy, goal=None) -> Episode:
         steps += 1
         if first_success is None and info["is_success"]:
             first_success = steps
-        done = terminated or truncated
+        done = terminated or truncated or (until_success and first_success is not None)
     return Episode(first_success is not None, total, steps, first_success, cost)
 
 
 def evaluate(
-    policy: Policy, task: Task, episodes: int, horizon: int | None = None
+    policy: Policy,
+    task: Task,
+    episodes: int,
+    horizon: int | None = None,
+    until_success: bool = False,
 ) -> list[Episode]:
     """Runs `policy` once on each of the task's first `episodes` evaluation goals."""
     env = task.make_env(seed=0, horizon=horizon)
     try:
-        return [run_episode(env, policy, goal) for goal in task.eval_goals(episodes)]
+        goals = task.eval_goals(episodes)
+        return [run_episode(env, policy, goal, until_success) for goal in goals]
     finally:
         env.close()
 

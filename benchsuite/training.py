@@ -12,6 +12,7 @@ Algorithms drive the session; the session never calls into the algorithm except 
     session.close()
 """
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -40,6 +41,21 @@ class Budget:
     horizon: int | None = None  # None: the task's default (500 on Meta-World)
     end_on_success: bool = False  # training episodes end at their first success
     human_steps: int | None = None  # cap on human-controlled steps (None: no cap)
+    eval_until_success: bool = False  # evaluation episodes end at their first success
+
+    def recorded(self) -> dict:
+        """The budget as a run's spec (and hash) and a dataset's metadata hold it. A key added
+        after runs were committed is left out at its default, so that what was recorded
+        before it still matches (the same run ids, the same dataset recipes)."""
+        return {
+            key: value
+            for key, value in dataclasses.asdict(self).items()
+            if ADDED_LATER.get(key, object()) != value
+        }
+
+
+ADDED_LATER = {"eval_until_success": False}
+"""Budget keys added after the committed baselines, with their defaults."""
 
 
 @dataclass(frozen=True)
@@ -133,9 +149,9 @@ class Session:
 
     @property
     def human_steps(self) -> int:
-        """Human-controlled steps so far, the dataset's included."""
-        online = self.control.human_steps if self.control is not None else 0
-        return online + self.dataset_human_steps
+        """Human-controlled steps so far in this run (online: a recorded human's dataset is
+        `dataset_human_steps`)."""
+        return self.control.human_steps if self.control is not None else 0
 
     @property
     def human_steps_left(self) -> int | None:
@@ -200,7 +216,11 @@ class Session:
         start = time.perf_counter()
         with torch.no_grad():
             results = evaluate(
-                self.algorithm.act, self.task, self.budget.eval_episodes, self.budget.horizon
+                self.algorithm.act,
+                self.task,
+                self.budget.eval_episodes,
+                self.budget.horizon,
+                self.budget.eval_until_success,
             )
         self._eval_s += time.perf_counter() - start
         human_steps = self.human_steps

@@ -8,6 +8,8 @@ description: >-
   wall time: 56 min on 2 cores (the datasets 3.4 min), 2026-12-14.
 extends: base/meta-world.yaml
 seeds: 5
+tasks: [reach-v3, button-press-topdown-v3, pick-place-v3]
+decide: {vs: pvp}  # every ratio against 1:1
 datasets:
   # One dataset per task, the same for every algorithm and seed: the paper's protocol, on data
   # that no longer differs between runs. Collected by `benchsuite run` when missing.

@@ -183,3 +183,34 @@ def test_more_bad_suites_are_reported_not_crashed_on(tmp_path):
 def test_an_override_of_a_mapping_is_located_at_the_override(suites):
     problems = _problems(suites("good.yaml", GOOD), ["budget={env_steps: -1}"])
     assert all(p.startswith("--set budget={env_steps: -1}: budget.") for p in problems), problems
+
+
+def test_rounds_of_seeds_and_the_comparisons_they_decide(suites):
+    decided = GOOD + "decide: {vs: pvp, comparisons: [{algorithm: [pvp_2to1, expert], vs: pvp}]}\n"
+    suite = load_suite(suites("d.yaml", decided), ["seeds={min: 3, max: 10, step: 4}"])
+    assert suite.seed_rounds.counts() == [3, 7, 10]
+    assert suite.seed_list == [0, 1, 2] and suite.with_seeds(7).seed_list == list(range(7))
+    assert run_count(suite) == 2 * 3 * (2 * 2 + 1)  # the first round
+    labels = [comparison.label for comparison in suite.comparisons()]
+    assert labels == ["pvp_2to1 vs pvp", "expert vs pvp", "best of (pvp_2to1, expert) vs pvp"]
+    assert suite.decide.alpha == 0.05
+
+
+def test_bad_rounds_and_comparisons_are_located(suites):
+    bad = GOOD.replace("tasks:", "seeds: {min: 4, max: 2, step: 0, every: 1}\ntasks:")
+    bad += "decide:\n  vs: pvpp\n  comparisons:\n    - {algorithm: [pvp, expert], vs: expert}\n"
+    out = run_cli("validate", str(suites("bad.yaml", bad)))
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    lines = " ".join(out.stderr.split())
+    assert "bad.yaml:3: seeds.step: expected greater than 0 (got 0)" in lines
+    assert "seeds.every: unknown key 'every'" in lines
+    rounds_only = GOOD.replace("tasks:", "seeds: {min: 2, max: 6, step: 2}\ntasks:")
+    out = run_cli("validate", str(suites("r.yaml", rounds_only)))
+    assert out.returncode == 2 and "name them in decide:" in " ".join(out.stderr.split())
+    names = (
+        GOOD + "decide:\n  vs: pvpp\n  comparisons:\n    - {algorithm: [pvp, expert], vs: expert}\n"
+    )
+    out = run_cli("validate", str(suites("n.yaml", names)))
+    lines = " ".join(out.stderr.split())
+    assert "n.yaml:11: decide.vs: unknown algorithm 'pvpp'; did you mean 'pvp'" in lines
+    assert "n.yaml:13: decide.comparisons[0]: expert on both sides" in lines

@@ -227,7 +227,8 @@ def test_a_suite_collects_its_missing_datasets_then_trains_every_algorithm_on_th
     for summary in summaries:
         assert summary["status"] == "done"
         assert summary["dataset_human_steps"] == recording.human_steps
-        assert summary["human_steps"] == recording.human_steps  # no online human
+        assert summary["human_steps"] == 0  # no online human
+        assert summary["total_human_steps"] == recording.human_steps
     again = run_cli("run", str(suite), "--results", str(tmp_path / "r"))
     assert again.returncode == 0 and "0 to run" in again.stdout  # nothing collected or redone
 

@@ -174,8 +174,9 @@ def test_a_tiny_pvp_run_completes_with_the_cost_beside_the_violations(tmp_path):
     assert summary["train_cost"] is not None
     report = run_cli("report", str(tmp_path / "results" / "md"))
     assert report.returncode == 0, report.stderr
-    header = (tmp_path / "results" / "md" / "report.md").read_text().splitlines()[2]
-    assert "| S | eq.7 held | cost (train) | cost (eval) |" in header
+    lines = (tmp_path / "results" / "md" / "report" / "report.md").read_text().splitlines()
+    header = next(line for line in lines if line.startswith("| algorithm"))
+    assert "| S | eq.7 held | eq.7 held (discounted) | cost (train) | cost (eval) |" in header
 
 
 @needs_metadrive

@@ -63,6 +63,17 @@ def test_figures_of_a_tiny_record_by_hand():
         "gamma": 0.5,
         "bound": bound,
         "bound_holds": True,
+        # the discounted shares (weight 0.5^t), over episodes A and B only (C is incomplete):
+        # weights A 1, .5, .25, .125 and B 1, .5, .25, in all 3.625; in control: steps 1 (.5),
+        # 2 (.25), 5 (.5); of those, step 2 violates; let through violating: 3 (.125), 6 (.25)
+        "intervention_rate_discounted": 1.25 / 3.625,
+        "epsilon_hat_discounted": 0.25 / 1.25,
+        "kappa_joint_hat_discounted": 0.375 / 3.625,
+        # (0.375 + 0.25) / 3.625 / 0.5: the discounted violations over the weights' sum
+        "bound_discounted": 0.625 / 3.625 / 0.5,
+        "bound_discounted_holds": True,
+        # steps 0-1, 2-3, 4-5, 6-7, 8 in control: 1, 1, 1, 1, 0 of 2, 2, 2, 2, 1
+        "intervention_rate_by_fifth": [0.5, 0.5, 0.5, 0.5, 0.0],
     }
     assert set(figures) == set(expected)
     for key, value in expected.items():
@@ -111,6 +122,11 @@ def test_the_bound_can_fail_and_is_reported():
     assert figures["kappa_joint_hat"] == 0.25
     assert figures["bound"] == 0.5
     assert figures["bound_holds"] is False
+    # weighted by 0.5^t, the shares see the bunching: kappa-joint 2 / 3.75 of the weight, and
+    # the bound 2 / 3.75 / 0.5 = 1.0667 holds (S = 1 over 2 episodes: 2 / 2)
+    assert figures["kappa_joint_hat_discounted"] == pytest.approx(2 / 3.75)
+    assert figures["bound_discounted"] == pytest.approx(2 / 3.75 / 0.5)
+    assert figures["bound_discounted_holds"] is True
     # figures with nothing to count are None, not NaN
     assert figures["epsilon_hat"] is None
     assert figures["human_steps"] == 0 and figures["intervention_rate"] == 0.0
@@ -141,8 +157,41 @@ def test_no_steps_give_no_figures():
         "violations_discounted",
         "bound",
         "bound_holds",
+        "bound_discounted",
+        "bound_discounted_holds",
+        "intervention_rate_by_fifth",
     ):
         assert figures[key] is None, key
+    # an empty log (a learner that never steps online) holds untyped empty lists
+    assert ComplianceLog().figures() == figures
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_the_discounted_bound_holds_on_any_record(seed):
+    """S <= bound_discounted is an identity of the accounting, whatever the flags: random
+    records with episodes of random lengths, human control and violations anywhere."""
+    rng = np.random.default_rng(seed)
+    lengths = rng.integers(1, 40, size=rng.integers(1, 8))
+    t = np.concatenate([np.arange(n) for n in lengths])
+    ends = np.zeros(len(t), dtype=bool)
+    ends[np.cumsum(lengths) - 1] = True
+    ends[-1] = rng.random() < 0.5  # the last episode may be unfinished
+    takeover = rng.random(len(t)) < rng.random()
+    agent_violation = rng.random(len(t)) < rng.random()
+    human_violation = rng.random(len(t)) < rng.random()
+    rec = record(
+        t=t,
+        episode_end=ends,
+        takeover=takeover,
+        takeover_start=takeover,
+        decision=np.ones(len(t)),
+        agent_violation=agent_violation,
+        violation=np.where(takeover, human_violation, agent_violation),
+    )
+    figures = compliance_figures(rec, gamma=float(rng.uniform(0.5, 0.999)))
+    if figures["violations_discounted"] is not None:
+        assert figures["bound_discounted_holds"] is True
+        assert figures["violations_discounted"] <= figures["bound_discounted"] + 1e-9
 
 
 def _log_of(rec) -> ComplianceLog:

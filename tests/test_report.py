@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+import yaml
 from conftest import run_cli
 from scipy.stats import trim_mean
 
@@ -39,12 +40,36 @@ def results(tmp_path):
                     "wall_s": 10.0,
                 }
                 table[(algorithm, task, seed)] = summary
-                (folder / summary["run_id"]).mkdir(parents=True)
-                (folder / summary["run_id"] / "summary.json").write_text(json.dumps(summary))
+                write_run(folder, summary, {"algo": algorithm})
     failed = {**summary, "run_id": "broken", "algorithm": "pvp", "status": "failed", "seed": 9}
-    (folder / "broken").mkdir()
-    (folder / "broken" / "summary.json").write_text(json.dumps(failed))
+    write_run(folder, failed, {"algo": "pvp"})
     return folder, table
+
+
+def write_run(folder, summary: dict, algorithm: dict, started: str = "2026-12-16T10:00:00+0000"):
+    """A run's summary.json, spec.yaml (with the given algorithm config) and repro.json."""
+    run = folder / summary["run_id"]
+    run.mkdir(parents=True, exist_ok=True)
+    (run / "summary.json").write_text(json.dumps(summary))
+    spec = {
+        "run_id": summary["run_id"],
+        "algorithm_name": summary["algorithm"],
+        "human_name": summary["human"],
+        "task": summary["task"],
+        "seed": summary["seed"],
+        "budget": {"env_steps": 100},
+        "algorithm": algorithm,
+        "human": {"model": "simulated", "epsilon": 0.0, "kappa": 0.0},
+        "benchsuite": "0.1.0",
+    }
+    (run / "spec.yaml").write_text(yaml.safe_dump(spec))
+    (run / "repro.json").write_text(json.dumps({"started": started}))
+
+
+def report_json(*args: str) -> dict:
+    out = run_cli("report", *args, "--format", "json", "--no-plots")
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
 
 
 def _matrix(table, algorithm):
@@ -53,9 +78,8 @@ def _matrix(table, algorithm):
 
 def test_the_leaderboard_matches_the_files(results):
     folder, table = results
-    out = run_cli("report", str(folder), "--format", "json", "--vs", "pvp")
-    assert out.returncode == 0, out.stderr
-    rows = {row["algorithm"]: row for row in json.loads(out.stdout)}
+    report = report_json(str(folder), "--vs", "pvp")
+    rows = {row["algorithm"]: row for row in report["leaderboard"]}
     for algorithm in ("pvp", "bc"):
         runs = [v for k, v in table.items() if k[0] == algorithm]
         row = rows[algorithm]
@@ -75,8 +99,14 @@ def test_the_leaderboard_matches_the_files(results):
         np.mean([(x > y) + 0.5 * (x == y) for x in bc[:, t] for y in pvp[:, t]])
         for t in range(len(TASKS))
     ]
-    assert rows["bc"]["P(> pvp)"] == pytest.approx(np.mean(per_task))
-    assert (folder / "report.md").read_text().startswith("# suite: 25 runs")
+    (comparison,) = report["comparisons"]
+    assert (comparison["algorithm"], comparison["vs"]) == ("bc", "pvp")
+    assert comparison["prob_improvement"] == pytest.approx(np.mean(per_task))
+    assert comparison["diff"] == pytest.approx(
+        trim_mean(bc.ravel(), 0.25) - trim_mean(pvp.ravel(), 0.25)
+    )
+    assert (folder / "report" / "report.md").read_text().startswith("# suite: 25 runs")
+    assert json.loads((folder / "report" / "report.json").read_text()) == report
 
 
 def test_bad_report_input(tmp_path, results):
@@ -93,11 +123,9 @@ def test_a_result_entirely_below_its_baseline_is_flagged(tmp_path, results):
         summary = json.loads(summary_file.read_text())
         if summary["algorithm"] == "bc":
             summary["final_success"] = 0.0
-        (worse / summary_file.parent.name).mkdir(parents=True)
-        (worse / summary_file.parent.name / "summary.json").write_text(json.dumps(summary))
-    out = run_cli("report", str(worse), "--format", "json", "--baseline", str(folder))
-    assert out.returncode == 0, out.stderr
-    rows = {row["algorithm"]: row for row in json.loads(out.stdout)}
+        write_run(worse, summary, {"algo": summary["algorithm"]})
+    report = report_json(str(worse), "--baseline", str(folder))
+    rows = {row["algorithm"]: row for row in report["leaderboard"]}
     assert rows["bc"]["below_baseline"] is True
     assert rows["pvp"]["below_baseline"] is False
     table = run_cli("report", str(worse), "--baseline", str(folder))
@@ -135,11 +163,6 @@ def test_the_ranking_by_human_ranks_each_humans_algorithms():
 
 
 def test_humans_that_differ_in_noise_get_the_success_and_violations_plot(tmp_path):
-    import yaml
-
-    from benchsuite.report.plots import write_plots
-
-    summaries = []
     for algorithm in ("pvp", "bc"):
         for epsilon in (0.0, 0.2):
             for kappa in (0.0, 0.4):
@@ -148,44 +171,49 @@ def test_humans_that_differ_in_noise_get_the_success_and_violations_plot(tmp_pat
                     folder = tmp_path / run_id
                     folder.mkdir()
                     human = {"model": "simulated", "epsilon": epsilon, "kappa": kappa}
-                    spec = {"algorithm": {"algo": algorithm}, "human": human}
+                    spec = {
+                        "algorithm": {"algo": algorithm},
+                        "human": human,
+                        "budget": {"env_steps": 10},
+                    }
                     (folder / "spec.yaml").write_text(yaml.safe_dump(spec))
                     (folder / "curve.csv").write_text(
                         "env_steps,success,return,human_steps\n0,0.0,1.0,0\n10,1.0,2.0,5\n"
                     )
-                    summaries.append(
-                        {
-                            "run_id": run_id,
-                            "status": "done",
-                            "task": "reach-v3",
-                            "algorithm": algorithm,
-                            "human": f"e{epsilon}k{kappa}",
-                            "final_success": 1.0 - epsilon,
-                            "violations_discounted": kappa + seed,
-                            "bound": 10.0,
-                        }
-                    )
-    written = {path.name for path in write_plots(tmp_path, summaries)}
-    assert "human_noise.png" in written
-    assert (tmp_path / "human_noise.png").stat().st_size > 10_000
+                    summary = {
+                        "run_id": run_id,
+                        "suite": "noise",
+                        "status": "done",
+                        "task": "reach-v3",
+                        "algorithm": algorithm,
+                        "algo": algorithm,
+                        "human": f"e{epsilon}k{kappa}",
+                        "seed": seed,
+                        "final_success": 1.0 - epsilon,
+                        "violations_discounted": kappa + seed,
+                        "bound": 10.0,
+                    }
+                    (folder / "summary.json").write_text(json.dumps(summary))
+    assert run_cli("report", str(tmp_path), "--out", str(tmp_path / "out")).returncode == 0
+    assert (tmp_path / "out" / "human_noise.png").stat().st_size > 10_000
     # A grid still running (bc has no run with kappa 0.4 yet) is plotted as far as it goes.
-    partial = [s for s in summaries if not (s["algorithm"] == "bc" and "k0.4" in s["human"])]
-    assert "human_noise.png" in {path.name for path in write_plots(tmp_path, partial)}
+    for folder in tmp_path.glob("reach-v3.bc.*k0.4.*"):
+        (folder / "summary.json").unlink()
+    assert run_cli("report", str(tmp_path), "--out", str(tmp_path / "partial")).returncode == 0
+    assert (tmp_path / "partial" / "human_noise.png").is_file()
 
 
 def test_cost_columns_appear_only_where_a_run_has_a_safety_cost(results):
     folder, table = results
-    plain = json.loads(run_cli("report", str(folder), "--format", "json").stdout)
+    plain = report_json(str(folder))["leaderboard"]
     assert all("train_cost" not in row and "eval_cost" not in row for row in plain)
     for (_, _, seed), summary in table.items():
         summary.update(train_cost=100.0 * seed, eval_cost=float(seed))
         (folder / summary["run_id"] / "summary.json").write_text(json.dumps(summary))
-    rows = {
-        row["algorithm"]: row
-        for row in json.loads(run_cli("report", str(folder), "--format", "json").stdout)
-    }
+    rows = {row["algorithm"]: row for row in report_json(str(folder))["leaderboard"]}
     assert rows["bc"]["train_cost"] == pytest.approx(np.mean([100.0 * s for s in SEEDS]))
     assert rows["pvp"]["eval_cost"] == pytest.approx(np.mean(SEEDS))
-    assert run_cli("report", str(folder)).returncode == 0  # the table, and report.md
-    header = (folder / "report.md").read_text().splitlines()[2]
+    assert run_cli("report", str(folder), "--no-plots").returncode == 0  # the table, report.md
+    lines = (folder / "report" / "report.md").read_text().splitlines()
+    header = next(line for line in lines if line.startswith("| algorithm"))
     assert "| cost (train) | cost (eval) |" in header

@@ -48,6 +48,14 @@ SUMMARY_KEYS = {
     "bound_holds",
     "wall_s",
     "env_steps_per_s",
+    "dataset_human_steps",
+    "total_human_steps",
+    "epsilon_hat_discounted",
+    "kappa_joint_hat_discounted",
+    "intervention_rate_discounted",
+    "bound_discounted",
+    "bound_discounted_holds",
+    "intervention_rate_by_fifth",
 }
 
 
@@ -129,6 +137,10 @@ def test_a_suite_runs_on_two_workers_writes_its_files_and_resumes(tmp_path):
         if summary["algo"] == "expert":
             assert summary["human"] is None and summary["human_steps"] is None
             assert summary["final_success"] == 1.0
+        else:  # one meaning per field; the discounted bound never fails
+            assert summary["total_human_steps"] == summary["human_steps"] > 0
+            assert summary["bound_discounted_holds"] is not False
+            assert len(summary["intervention_rate_by_fifth"]) == 5
         repro = json.loads((run / "repro.json").read_text())
         assert repro["packages"]["torch"] and repro["command"]
     stamps = {run.name: (run / "summary.json").stat().st_mtime_ns for run in runs}
@@ -142,8 +154,8 @@ def test_a_suite_runs_on_two_workers_writes_its_files_and_resumes(tmp_path):
     report = run_cli("report", str(results / "t"))
     assert report.returncode == 0, report.stderr
     for plot in ("success_curve", "return_curve", "success_vs_human_steps"):
-        assert (results / "t" / f"{plot}.png").stat().st_size > 10_000
-    assert "success_curve.png" in (results / "t" / "report.md").read_text()
+        assert (results / "t" / "report" / f"{plot}.png").stat().st_size > 10_000
+    assert "success_curve.png" in (results / "t" / "report" / "report.md").read_text()
 
 
 def test_a_failing_run_is_saved_as_failed_and_the_others_complete(tmp_path):

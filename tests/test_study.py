@@ -111,7 +111,7 @@ def test_a_study_completes_then_resumes_to_a_larger_total_without_repeating(tmp_
     # the trials' runs are a results folder like a suite's: the leaderboard reads them
     report = run_cli("report", str(tmp_path / "results" / "tiny"), "--format", "json")
     assert report.returncode == 0, report.stderr
-    assert len(json.loads(report.stdout)) == 5
+    assert len(json.loads(report.stdout)["leaderboard"]) == 5
     # a trial's value is the IQM of its runs' final success, read from the files
     for trial in trials:
         (run_id,) = trial.user_attrs["runs"]

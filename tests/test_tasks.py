@@ -198,6 +198,22 @@ def test_success_at_any_step_counts_even_when_it_is_lost():
     assert episode.length == 200
 
 
+def test_an_evaluation_until_success_has_the_same_success_and_stops_at_it():
+    from benchsuite.evaluation import evaluate
+
+    task = TASKS.get("pick-place-v3")
+    expert = task.make_expert()
+
+    full = evaluate(expert, task, 4, horizon=200)
+    short = evaluate(expert, task, 4, horizon=200, until_success=True)
+    assert [e.success for e in short] == [e.success for e in full] == [True] * 4
+    for a, b in zip(full, short, strict=True):
+        assert b.length == b.steps_to_success == a.steps_to_success < a.length == 200
+        assert b.episode_return < a.episode_return  # the return up to the first success
+    random_agent = evaluate(lambda obs: np.zeros(4, np.float32), task, 2, 50, until_success=True)
+    assert [e.length for e in random_agent] == [50, 50]  # no success: the full horizon
+
+
 # --- experts ------------------------------------------------------------------------------------
 
 

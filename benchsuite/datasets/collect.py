@@ -73,7 +73,7 @@ def made_by(recipe: DatasetRecipe, budget: Budget, task: str) -> dict:
         "algorithm": algorithm,
         "human": SimulatedHuman.resolve(recipe.human, task).model_dump(mode="json"),
         "seed": recipe.seed,
-        "budget": dataclasses.asdict(budget),
+        "budget": budget.recorded(),
     }
 
 

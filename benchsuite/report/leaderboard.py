@@ -1,19 +1,14 @@
 """The leaderboard of a results folder: one row per algorithm (and human, where a suite has
 several), ranked by the IQM of final success over runs x tasks with a 95% stratified
-bootstrap interval, beside the human effort and safety figures."""
+bootstrap interval, beside the human effort and safety figures; the per-task table (each
+seed's value in seed order) and the human's share of the steps early and late in training."""
 
-import csv
-import io
-import json
 import re
 from collections import defaultdict
-from pathlib import Path
 
 import numpy as np
 
-from benchsuite.errors import BadInput
-from benchsuite.report.stats import iqm_with_interval, probability_of_improvement
-from benchsuite.runner.store import read_json
+from benchsuite.report.stats import iqm_with_interval
 
 COLUMNS = {
     "algorithm": "algorithm",
@@ -22,29 +17,54 @@ COLUMNS = {
     "ci_low": "CI low",
     "ci_high": "CI high",
     "mean_return": "return",
-    "human_steps": "human steps",
+    "human_steps": "online human steps",
+    "dataset_human_steps": "dataset human steps",
     "intervention_rate": "psi",
     "violations_discounted": "S",
     "bound_held": "eq.7 held",
+    "bound_discounted_held": "eq.7 held (discounted)",
     "train_cost": "cost (train)",
     "eval_cost": "cost (eval)",
     "runs": "runs",
     "failed": "failed",
     "wall_s": "wall s",
 }
+"""Row keys and their headers in report.md and the CSV."""
 
-COSTS = ("train_cost", "eval_cost")
-"""A task's safety cost (MetaDrive's): over training, and per episode at the final evaluation."""
+SHORT = {
+    "algorithm": ("algorithm", None),
+    "human": ("human", None),
+    "iqm_success": ("IQM [95% CI]", "IQM of final success over runs x tasks, 95% interval"),
+    "human_steps": ("H", "online human steps per run (mean)"),
+    "dataset_human_steps": ("D", "a recorded human's dataset steps per run (mean)"),
+    "intervention_rate": ("psi", "share of steps in human control"),
+    "violations_discounted": ("S", "discounted violations per episode (eq. 2)"),
+    "bound_held": ("eq7", "share of runs where S <= the plug-in bound of eq. 7"),
+    "bound_discounted_held": ("eq7d", "the same with the discounted shares (must be 1)"),
+    "train_cost": ("cost", "the task's safety cost over training"),
+    "eval_cost": ("ecost", "the task's safety cost per evaluation episode"),
+    "runs": ("n", "finished runs"),
+    "failed": ("fail", "failed runs (left out)"),
+    "mean_return": ("return", "final evaluation return (mean)"),
+    "wall_s": ("s/run", "wall seconds per run (mean)"),
+}
+"""The terminal's headers (short, for 80 columns) and the legend printed below the table,
+in the order columns are dropped last to first when the console is too narrow."""
 
+SHOWN_WHERE_NONZERO = ("dataset_human_steps", "failed")
+SHOWN_WHERE_MEASURED = ("train_cost", "eval_cost")
+"""Columns shown only where some row has a non-zero value, or any measured value (a task
+with a safety cost may measure 0)."""
 
-def load_summaries(results: Path) -> list[dict]:
-    if not results.is_dir():
-        raise BadInput(f"{results}: no such results folder")
-    summaries = [read_json(path) for path in sorted(results.glob("*/summary.json"))]
-    summaries = [summary for summary in summaries if summary]
-    if not summaries:
-        raise BadInput(f"{results}: no run summaries (*/summary.json) in this folder")
-    return summaries
+MEANS = (
+    "human_steps",
+    "dataset_human_steps",
+    "intervention_rate",
+    "violations_discounted",
+    "train_cost",
+    "eval_cost",
+    "wall_s",
+)
 
 
 def score_matrix(runs: list[dict]) -> np.ndarray:
@@ -56,22 +76,32 @@ def score_matrix(runs: list[dict]) -> np.ndarray:
     return np.array([[by_task[task][seed] for task in sorted(by_task)] for seed in seeds])
 
 
+def several_humans(summaries: list[dict]) -> bool:
+    return len({s["human"] for s in summaries if s["human"] is not None}) > 1
+
+
+def _groups(summaries: list[dict]) -> dict[tuple, list[dict]]:
+    """Runs by (algorithm, human); the human only where the results hold several."""
+    several = several_humans(summaries)
+    groups: dict[tuple, list[dict]] = defaultdict(list)
+    for summary in summaries:
+        groups[(summary["algorithm"], summary["human"] if several else None)].append(summary)
+    return groups
+
+
 def _mean(runs: list[dict], key: str) -> float | None:
     values = [run[key] for run in runs if run.get(key) is not None]
     return float(np.mean(values)) if values else None
 
 
-def leaderboard(summaries: list[dict], vs: str | None = None) -> list[dict]:
-    several_humans = len({s["human"] for s in summaries if s["human"] is not None}) > 1
-    groups: dict[tuple, list[dict]] = defaultdict(list)
-    for summary in summaries:
-        key = (summary["algorithm"], summary["human"] if several_humans else None)
-        groups[key].append(summary)
-    if vs is not None and vs not in {algorithm for algorithm, _ in groups}:
-        known = ", ".join(sorted({algorithm for algorithm, _ in groups}))
-        raise BadInput(f"--vs {vs}: no such algorithm in these results (known: {known})")
-    matrices, rows = {}, []
-    for (algorithm, human), runs in groups.items():
+def _share_true(runs: list[dict], key: str) -> float | None:
+    checked = [run[key] for run in runs if run.get(key) is not None]
+    return float(np.mean(checked)) if checked else None
+
+
+def leaderboard(summaries: list[dict]) -> list[dict]:
+    rows = []
+    for (algorithm, human), runs in _groups(summaries).items():
         done = [run for run in runs if run["status"] == "done"]
         row = dict.fromkeys(COLUMNS)
         row.update(
@@ -81,31 +111,79 @@ def leaderboard(summaries: list[dict], vs: str | None = None) -> list[dict]:
             failed=sum(run["status"] == "failed" for run in runs),
         )
         if done:
-            matrices[(algorithm, human)] = matrix = score_matrix(done)
-            row["iqm_success"], row["ci_low"], row["ci_high"] = iqm_with_interval(matrix)
-            for key in ("human_steps", "intervention_rate", "violations_discounted", "wall_s"):
-                row[key] = _mean(done, key)
-            row.update({key: _mean(done, key) for key in COSTS})
+            row["iqm_success"], row["ci_low"], row["ci_high"] = iqm_with_interval(
+                score_matrix(done)
+            )
+            row.update({key: _mean(done, key) for key in MEANS})
             row["mean_return"] = _mean(done, "final_return")
-            checked = [run["bound_holds"] for run in done if run["bound_holds"] is not None]
-            row["bound_held"] = float(np.mean(checked)) if checked else None
+            row["bound_held"] = _share_true(done, "bound_holds")
+            row["bound_discounted_held"] = _share_true(done, "bound_discounted_holds")
         rows.append(row)
-    if vs is not None:
-        for row in rows:
-            key = (row["algorithm"], row["human"])
-            # against vs with the same human, else vs's runs without one
-            base = matrices.get((vs, row["human"]), matrices.get((vs, None)))
-            comparable = key in matrices and base is not None and key[0] != vs
-            if comparable and matrices[key].shape == base.shape:
-                row[f"P(> {vs})"] = probability_of_improvement(matrices[key], base)[0]
-    for key in COSTS:  # the columns of a task's safety cost only where some run has one
-        if all(row[key] is None for row in rows):
-            for row in rows:
-                del row[key]
+    unused = [key for key in SHOWN_WHERE_NONZERO if not any(row[key] for row in rows)]
+    unused += [key for key in SHOWN_WHERE_MEASURED if all(row[key] is None for row in rows)]
+    for row in rows:
+        for key in unused:
+            del row[key]
     rows.sort(
         key=lambda row: -1.0 if row["iqm_success"] is None else row["iqm_success"], reverse=True
     )
     return rows
+
+
+def per_task(summaries: list[dict]) -> list[dict]:
+    """One entry per (algorithm, human, task): the mean and IQM of final success over its seeds
+    with the IQM's 95% bootstrap interval, and each seed's value in seed order."""
+    entries = []
+    for (algorithm, human), runs in sorted(_groups(summaries).items(), key=_group_order):
+        done = [run for run in runs if run["status"] == "done"]
+        for task in sorted({run["task"] for run in done}):
+            on_task = sorted((r for r in done if r["task"] == task), key=lambda r: r["seed"])
+            values = [run["final_success"] for run in on_task]
+            iqm, low, high = iqm_with_interval(np.array(values)[:, None])
+            entries.append(
+                {
+                    "algorithm": algorithm,
+                    "human": human,
+                    "task": task,
+                    "mean": float(np.mean(values)),
+                    "iqm": iqm,
+                    "iqm_low": low,
+                    "iqm_high": high,
+                    "seeds": [run["seed"] for run in on_task],
+                    "values": values,
+                }
+            )
+    return entries
+
+
+def human_share(summaries: list[dict]) -> list[dict]:
+    """Per (algorithm, human, task): the human's share of the steps in the first and the last
+    fifth of training, mean over the seeds and each seed's in seed order (runs with a human)."""
+    entries = []
+    for (algorithm, human), runs in sorted(_groups(summaries).items(), key=_group_order):
+        done = [r for r in runs if r["status"] == "done" and r.get("intervention_rate_by_fifth")]
+        for task in sorted({run["task"] for run in done}):
+            on_task = sorted((r for r in done if r["task"] == task), key=lambda r: r["seed"])
+            first = [run["intervention_rate_by_fifth"][0] for run in on_task]
+            last = [run["intervention_rate_by_fifth"][-1] for run in on_task]
+            entries.append(
+                {
+                    "algorithm": algorithm,
+                    "human": human,
+                    "task": task,
+                    "first_fifth": float(np.mean(first)),
+                    "last_fifth": float(np.mean(last)),
+                    "seeds": [run["seed"] for run in on_task],
+                    "first_fifth_by_seed": first,
+                    "last_fifth_by_seed": last,
+                }
+            )
+    return entries
+
+
+def _group_order(item) -> tuple:
+    (algorithm, human), _ = item
+    return algorithm, human or ""
 
 
 def compare_to_baseline(rows: list[dict], baseline: list[dict]) -> None:
@@ -135,36 +213,17 @@ def formatted(row: dict, key: str) -> str:
 
 
 def shown_columns(rows: list[dict]) -> list[str]:
-    extra = [key for key in rows[0] if key.startswith("P(>") or key.endswith("baseline")]
+    """The columns of report.md and the wide table, in order."""
+    extra = [key for key in rows[0] if key.endswith("baseline")]
     hidden = {"ci_low", "ci_high"} | (set() if any(r["human"] for r in rows) else {"human"})
-    hidden |= {key for key in COSTS if key not in rows[0]}
-    return [key for key in (*COLUMNS, *extra) if key not in hidden]
-
-
-def to_markdown(rows: list[dict], title: str) -> str:
-    keys = shown_columns(rows)
-    text = f"# {title}\n\n" + _markdown_table(
-        [COLUMNS.get(k, k) for k in keys], [[formatted(row, key) for key in keys] for row in rows]
-    )
-    ranking = ranking_by_human(rows)
-    if ranking:
-        text += "\n## Ranking by human (IQM of final success, rank, S)\n\n" + _markdown_table(
-            *ranking
-        )
-    return text
-
-
-def _markdown_table(header: list[str], lines: list[list[str]]) -> str:
-    rows = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    rows += ["| " + " | ".join(line) + " |" for line in lines]
-    return "\n".join(rows) + "\n"
+    return [key for key in (*COLUMNS, *extra) if key not in hidden and key in rows[0]]
 
 
 def ranking_by_human(rows: list[dict]) -> tuple[list[str], list[list[str]]] | None:
     """With several humans: one line per human, one column per algorithm, each cell the IQM
     of final success, its rank among the algorithms with that human and S: how the ranking
     moves as the human changes. None with one human."""
-    humans = sorted({row["human"] for row in rows if row["human"] is not None}, key=_natural)
+    humans = sorted({row["human"] for row in rows if row["human"] is not None}, key=natural)
     if len(humans) < 2:
         return None
     algorithms = sorted({row["algorithm"] for row in rows if row["human"] is not None})
@@ -189,20 +248,8 @@ def ranking_by_human(rows: list[dict]) -> tuple[list[str], list[list[str]]] | No
     return ["human", *algorithms], lines
 
 
-def _natural(name: str) -> list:
+def natural(name: str) -> list:
     """Sort key that orders the numbers inside names by value (eps0 < eps0.1 < eps0.2)."""
     return [
         float(part) if part[:1].isdigit() else part for part in re.split(r"(\d+(?:\.\d+)?)", name)
     ]
-
-
-def to_csv(rows: list[dict]) -> str:
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    return buffer.getvalue()
-
-
-def to_json(rows: list[dict]) -> str:
-    return json.dumps(rows, indent=2, allow_nan=False)

@@ -1,56 +1,163 @@
-"""Interval estimates over runs x tasks, with rliable: IQM of final success with a 95%
-stratified bootstrap interval, and the probability of improvement of one algorithm over
-another. Pure functions on arrays: (runs, tasks) score matrices."""
+"""Interval estimates over runs x tasks, as rliable defines them: the IQM, mean, median and
+optimality gap of final success and the performance profile, each with a 95% stratified
+bootstrap interval; paired comparisons of two algorithms (the difference of their IQMs and
+the probability of improvement, with a paired stratified bootstrap), their verdicts and the
+seeds a verdict would need. Pure functions on arrays: (runs, tasks) score matrices.
 
-import contextlib
-import warnings
+The statistics are rliable's (`rliable.metrics`, its percentile stratified bootstrap); the
+resampling is done here, vectorised over all resamples at once: rliable's loop costs about
+0.6 s per interval, which made a report of a bench take a minute. The tests hold the two to the
+same numbers.
+"""
+
+import math
 
 import numpy as np
-from rliable import library as rly
-from rliable import metrics
+import scipy.stats
 
-# rliable 1.2 hands arch a RandomState, which arch 7 accepts with a FutureWarning.
-warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
-
-BOOTSTRAP_REPS = 2000
-"""Bootstrap resamples; the estimates are seeded, so a report is reproducible."""
+BOOTSTRAP_REPS = 10_000
+"""Resamples per interval; seeded, so a report is reproducible. Enough for the tails that
+Bonferroni-corrected intervals read (0.3% at 8 comparisons)."""
 
 
-@contextlib.contextmanager
-def _seeded_global_rng(seed: int):
-    """rliable 1.2's stratified bootstrap draws from numpy's global generator (whatever
-    `random_state` says): seed it for the call, then put it back."""
-    state = np.random.get_state()
-    np.random.seed(seed)
-    try:
-        yield
-    finally:
-        np.random.set_state(state)
+def stratified_resamples(
+    matrices: np.ndarray, reps: int = BOOTSTRAP_REPS, seed: int = 0
+) -> np.ndarray:
+    """(members, reps, runs, tasks) resamples of (members, runs, tasks) matrices: within each
+    task, runs drawn with replacement (stratified), the same draws for every member (paired)."""
+    _, runs, tasks = matrices.shape
+    draws = np.random.default_rng(seed).integers(0, runs, size=(reps, runs, tasks))
+    return np.take_along_axis(matrices[:, None], draws[None], axis=2)
+
+
+def iqm(scores: np.ndarray) -> np.ndarray:
+    """rliable's aggregate_iqm: the 25% trimmed mean over the runs x tasks of the last two
+    axes."""
+    flat = scores.reshape(*scores.shape[:-2], -1)
+    return scipy.stats.trim_mean(flat, proportiontocut=0.25, axis=-1)
+
+
+def mean(scores: np.ndarray) -> np.ndarray:
+    """rliable's aggregate_mean: the mean over tasks of each task's mean."""
+    return scores.mean(axis=-2).mean(axis=-1)
+
+
+def median(scores: np.ndarray) -> np.ndarray:
+    """rliable's aggregate_median: the median over tasks of each task's mean."""
+    return np.median(scores.mean(axis=-2), axis=-1)
+
+
+def optimality_gap(scores: np.ndarray) -> np.ndarray:
+    """rliable's aggregate_optimality_gap (gamma 1): how far the scores fall short of 1."""
+    return 1.0 - np.minimum(scores, 1.0).mean(axis=(-2, -1))
+
+
+AGGREGATES = {"IQM": iqm, "mean": mean, "median": median, "optimality gap": optimality_gap}
+
+
+def interval(
+    scores: np.ndarray, statistic=iqm, level: float = 0.95, seed: int = 0
+) -> tuple[float, float, float]:
+    """(estimate, low, high) of `statistic` on a (runs, tasks) matrix, with its percentile
+    stratified bootstrap interval at `level`."""
+    estimates = statistic(stratified_resamples(scores[None].astype(float), seed=seed)[0])
+    low, high = _percentiles(estimates, level)
+    return float(statistic(scores.astype(float))), float(low), float(high)
 
 
 def iqm_with_interval(scores: np.ndarray, seed: int = 0) -> tuple[float, float, float]:
-    """(IQM, low, high) of a (runs, tasks) matrix: the 25% trimmed mean over all its cells, and
-    the 95% interval of the bootstrap that resamples runs within each task."""
-    with _seeded_global_rng(seed):
-        estimates, intervals = rly.get_interval_estimates(
-            {"x": scores},
-            lambda x: np.array([metrics.aggregate_iqm(x)]),
-            reps=BOOTSTRAP_REPS,
-            random_state=np.random.RandomState(seed),
-        )
-    return float(estimates["x"][0]), float(intervals["x"][0, 0]), float(intervals["x"][1, 0])
+    """(IQM, low, high) of a (runs, tasks) matrix, 95% stratified bootstrap interval."""
+    return interval(scores, iqm, 0.95, seed)
 
 
-def probability_of_improvement(
-    scores_x: np.ndarray, scores_y: np.ndarray, seed: int = 0
-) -> tuple[float, float, float]:
-    """P(X > Y) averaged over tasks (ties count half), with its 95% bootstrap interval."""
-    with _seeded_global_rng(seed):
-        estimates, intervals = rly.get_interval_estimates(
-            {"pair": (scores_x, scores_y)},
-            metrics.probability_of_improvement,
-            reps=BOOTSTRAP_REPS,
-            random_state=np.random.RandomState(seed),
-        )
-    low, high = np.ravel(intervals["pair"])
-    return float(estimates["pair"]), float(low), float(high)
+def performance_profile(
+    scores: np.ndarray, taus: np.ndarray, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
+    """rliable's score distribution: per tau, the share of runs x tasks scoring above it, and
+    its 95% stratified bootstrap interval (2, len(taus))."""
+
+    def profile(x: np.ndarray) -> np.ndarray:
+        return (x[..., None] > taus).mean(axis=(-3, -2))
+
+    resampled = profile(stratified_resamples(scores[None].astype(float), seed=seed)[0])
+    return profile(scores.astype(float)), _percentiles(resampled, 0.95)
+
+
+def paired_difference(
+    x: list[np.ndarray],
+    y: list[np.ndarray],
+    level: float = 0.95,
+    reps: int = BOOTSTRAP_REPS,
+    seed: int = 0,
+) -> dict:
+    """IQM of X minus IQM of Y with a paired, stratified bootstrap interval at `level`, and the
+    probability of improvement P(X > Y) with its interval.
+
+    `x` and `y` hold one (seeds, tasks) score matrix per member of a side, all of one shape,
+    row i of every matrix being seed i: a seed gives every algorithm the same training and
+    evaluation goals and the same human stream, so the runs of one (task, seed) are a pair. A
+    resample draws seeds with replacement within each task (stratified) and takes the same
+    draws for every matrix (paired). A side of several members scores as its best member, chosen
+    again in each resample, so that the interval carries the choice.
+
+    Returns diff, diff_low, diff_high, prob_improvement, prob_low, prob_high, the members
+    chosen on the data (best_x, best_y: indices), and `p_value`: twice the smaller share of
+    resampled differences on either side of 0 (at most 1)."""
+    matrices = np.stack([*x, *y]).astype(float)  # (members, seeds, tasks)
+    resampled = stratified_resamples(matrices, reps, seed)  # (members, reps, seeds, tasks)
+    scores = iqm(resampled)  # (members, reps)
+    point = iqm(matrices)
+    split = len(x)
+    best_x, best_y = int(np.argmax(point[:split])), split + int(np.argmax(point[split:]))
+    chosen_x = np.argmax(scores[:split], axis=0)
+    chosen_y = split + np.argmax(scores[split:], axis=0)
+    rows = np.arange(reps)
+    diffs = scores[chosen_x, rows] - scores[chosen_y, rows]
+    probs = probability_of_improvement(resampled[chosen_x, rows], resampled[chosen_y, rows])
+    diff_low, diff_high = _percentiles(diffs, level)
+    prob_low, prob_high = _percentiles(probs, level)
+    p_value = min(1.0, 2.0 * min(np.mean(diffs <= 0.0), np.mean(diffs >= 0.0)))
+    return {
+        "diff": float(point[best_x] - point[best_y]),
+        "diff_low": float(diff_low),
+        "diff_high": float(diff_high),
+        "prob_improvement": float(probability_of_improvement(matrices[best_x], matrices[best_y])),
+        "prob_low": float(prob_low),
+        "prob_high": float(prob_high),
+        "best_x": best_x,
+        "best_y": best_y - split,
+        "p_value": float(p_value),
+    }
+
+
+def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """rliable's P(X > Y): per task the share of (x run, y run) pairs with x above y, ties
+    counting half, averaged over tasks; over the last two axes (runs, tasks)."""
+    above = (x[..., :, None, :] > y[..., None, :, :]).mean(axis=(-3, -2))
+    ties = (x[..., :, None, :] == y[..., None, :, :]).mean(axis=(-3, -2))
+    return (above + 0.5 * ties).mean(axis=-1)
+
+
+def _percentiles(estimates: np.ndarray, level: float) -> np.ndarray:
+    tail = (1.0 - level) / 2.0
+    return np.quantile(estimates, [tail, 1.0 - tail], axis=0)
+
+
+def verdict(low: float, high: float) -> str:
+    """`better` when the interval of the difference lies above 0, `worse` when below,
+    `unresolved` when it holds 0."""
+    if low > 0.0:
+        return "better"
+    if high < 0.0:
+        return "worse"
+    return "unresolved"
+
+
+def seeds_needed(diff: float, low: float, high: float, seeds: int) -> int | None:
+    """The fewest seeds at which an interval as wide (per seed) as this one would exclude 0
+    around a difference of this size: its half-width towards 0 shrinks as 1 / sqrt(seeds), so
+    n' > n (half / |diff|)^2. An estimate; None when the observed difference is 0."""
+    half = diff - low if diff > 0 else high - diff
+    if diff == 0.0:
+        return None
+    return max(seeds, math.floor(seeds * (half / abs(diff)) ** 2) + 1)

@@ -34,6 +34,7 @@ SUMMARY_FIGURES = (
     "final_return",
     "human_steps",
     "dataset_human_steps",
+    "total_human_steps",
     "takeovers",
     "intervention_rate",
     "epsilon_hat",
@@ -42,6 +43,12 @@ SUMMARY_FIGURES = (
     "violations_discounted",
     "bound",
     "bound_holds",
+    "epsilon_hat_discounted",
+    "kappa_joint_hat_discounted",
+    "intervention_rate_discounted",
+    "bound_discounted",
+    "bound_discounted_holds",
+    "intervention_rate_by_fifth",
     "train_cost",
     "eval_cost",
     "wall_s",
@@ -178,9 +185,11 @@ def _summary(spec: dict, status: str, result=None, error: str | None = None) -> 
             wall_s=result.wall_s,
             env_steps_per_s=result.env_steps / result.train_s if result.train_s else None,
         )
-        if result.compliance is not None:  # a recorded human's dataset counts as human effort
+        if result.compliance is not None:  # human effort: online, a recorded human's dataset
             figures["dataset_human_steps"] = result.dataset_human_steps
-            figures["human_steps"] = result.compliance["human_steps"] + result.dataset_human_steps
+            figures["total_human_steps"] = (
+                result.compliance["human_steps"] + result.dataset_human_steps
+            )
     summary.update(figures)
     if error is not None:
         summary["error"] = error

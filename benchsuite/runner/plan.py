@@ -15,6 +15,7 @@ from benchsuite import __version__
 from benchsuite.algorithms import algorithm_class, validate_algorithm
 from benchsuite.config import Suite
 from benchsuite.registry import HUMANS
+from benchsuite.training import Budget
 
 
 @dataclass(frozen=True)
@@ -70,7 +71,7 @@ def _full_human(spec: dict, task: str) -> dict:
 
 
 def plan(suite: Suite) -> list[RunSpec]:
-    budget = suite.budget.model_dump(mode="json")
+    budget = Budget(**suite.budget.model_dump()).recorded()
     runs = []
     for task in suite.tasks:
         for name, spec in suite.algorithms.items():
@@ -81,7 +82,7 @@ def plan(suite: Suite) -> list[RunSpec]:
                 else [(None, None)]
             )
             for human, human_config in humans:
-                for seed in suite.seeds:
+                for seed in suite.seed_list:
                     runs.append(
                         RunSpec(suite.name, task, name, config, human, human_config, seed, budget)
                     )

@@ -49,8 +49,17 @@ def write_yaml(path: Path, data) -> None:
 
 def read_curve(run_dir: Path) -> dict[str, np.ndarray]:
     """A run's curve.csv as one array per column (an empty cell as NaN)."""
-    with (run_dir / "curve.csv").open() as file:
+    return read_csv_columns(run_dir / "curve.csv")
+
+
+def read_csv_columns(path: Path) -> dict[str, np.ndarray]:
+    """A CSV file of numbers as one array per column (an empty cell as NaN; no file: {})."""
+    if not path.is_file():
+        return {}
+    with path.open() as file:
         rows = list(csv.DictReader(file))
+    if not rows:
+        return {}
     return {
         key: np.array([float(row[key]) if row[key] not in ("", None) else np.nan for row in rows])
         for key in rows[0]

@@ -180,6 +180,16 @@ def load_study(path: Path | str, overrides: list[str] = ()) -> tuple[Suite, Stud
         suite = validate_suite(data, path, lines)
     except BadInput as error:
         problems.append(str(error))
+    if suite is not None and suite.seed_rounds is not None:
+        problems.append(
+            _located(
+                path,
+                lines,
+                ("seeds",),
+                "seeds: rounds of seeds are for `benchsuite run`; a study's trials run a fixed "
+                "list of seeds (seeds: N or [..])",
+            )
+        )
     if suite is not None and len(suite.algorithms) != 1:
         problems.append(
             _located(

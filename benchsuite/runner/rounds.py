@@ -1,0 +1,86 @@
+"""A suite that decides comparisons (`decide:`) runs in rounds of seeds.
+
+With `seeds: {min, max, step}` the first round runs seeds 0 .. min-1 of every cell; after each
+round the comparisons are made on that round's runs, and while one is unresolved and fewer
+than `max` seeds were run, `step` more seeds go to every cell. Each round is an ordinary plan of
+the runner (finished runs are skipped, so a command killed at any point, even by kill -9, and
+started again goes through the rounds it had done without training anything and goes on where
+it stopped: the verdicts are a function of the finished runs, the bootstrap is seeded). The
+error rate is spread over all the rounds the design allows (`report.comparisons`), so that
+looking after every round does not inflate it.
+
+With a list of seeds there is one round. Either way `run` writes `rounds.json` into the
+suite's results folder: the design, each round's verdicts and why it stopped; `report` reads
+it for its comparisons, their correction and its account of the rounds.
+"""
+
+from collections.abc import Callable
+from pathlib import Path
+
+from benchsuite.config import Suite
+from benchsuite.report.comparisons import compare, resolved
+from benchsuite.report.runs import load_runs, planned
+from benchsuite.runner.plan import plan
+from benchsuite.runner.store import read_json, write_json
+
+ROUNDS_FILE = "rounds.json"
+
+
+def read_rounds(results: Path) -> dict | None:
+    return read_json(results / ROUNDS_FILE)
+
+
+def run_rounds(
+    suite: Suite,
+    results: Path,
+    run_round: Callable[[Suite], int],
+    on_round: Callable[[dict, list[dict]], None] | None = None,
+) -> int:
+    """Runs the rounds (`run_round` trains one round's plan and returns the runner's exit
+    status) and writes rounds.json after each; returns the last round's status."""
+    rounds = suite.seed_rounds
+    counts = rounds.counts() if rounds else [len(suite.seed_list)]
+    comparisons = suite.comparisons()
+    record = {
+        "suite": suite.name,
+        "alpha": suite.decide.alpha,
+        "comparisons": [comparison.model_dump() for comparison in comparisons],
+        "seeds": rounds.model_dump() if rounds else suite.seed_list,
+        "looks": len(counts),
+        "rounds": [],
+        "stopped": None,
+    }
+    status = 0
+    for index, count in enumerate(counts):
+        this_round = suite.with_seeds(count) if rounds else suite
+        status = run_round(this_round)
+        found, missing = planned(load_runs(results), [run.run_id for run in plan(this_round)])
+        entries, _ = compare(
+            [run.summary for run in found], comparisons, record["alpha"], len(counts)
+        )
+        record["rounds"].append({"seeds": count, "comparisons": [_brief(e) for e in entries]})
+        unresolved = sum(entry["verdict"] == "unresolved" for entry in entries)
+        if status != 0 or missing:
+            record["stopped"] = (
+                f"stopped after the round of {count} seeds: "
+                + (f"{missing} of its runs are not finished" if missing else "runs failed")
+                + " (run the command again, with --retry-failed for failed runs)"
+            )
+        elif resolved(entries):
+            record["stopped"] = f"every comparison decided at {count} seeds"
+        elif index == len(counts) - 1:
+            record["stopped"] = (
+                f"{unresolved} of {len(entries)} comparisons unresolved at {count} seeds, "
+                f"the most the design allows"
+            )
+        write_json(results / ROUNDS_FILE, record)
+        if on_round is not None:
+            on_round(record, entries)
+        if record["stopped"] is not None:
+            break
+    return status
+
+
+def _brief(entry: dict) -> dict:
+    keys = ("name", "human", "diff", "diff_low", "diff_high", "verdict", "seeds", "seeds_needed")
+    return {key: entry[key] for key in keys}
