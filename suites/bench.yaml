@@ -13,8 +13,8 @@ budget:
 humans:
   imperfect: {model: simulated, epsilon: 0.05, kappa: 0.1}
 algorithms:
-  # The PVP family shares one backbone: PVP-TD3 with the reference code's BC term on the
-  # human samples (bc_coef 20). The paper's form (bc_coef 0) learns only reach here; see
+  # The PVP family shares one backbone: PVP-TD3 with PVP4Real's BC term on the human
+  # samples (bc_coef 20; PVP4Real's published weight is 1.0). The paper's form (bc_coef 0) learns only reach here; see
   # docs/algorithms.md, "Learning". The scheduled and adaptive ratios are in
   # ratio-schedules.yaml; the scripted expert (1.00 on every run here: the ceiling) and the
   # reward-only TD3 in references.yaml. Sirius (about 100 s a run, like HG-DAgger) would

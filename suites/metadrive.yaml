@@ -5,8 +5,8 @@ description: >-
   density 0.06, out of route ends the episode, horizon 1500; evaluated on 10 held-out
   scenarios from seed 1000), with a simulated driver that takes over when MetaDrive's PPO
   expert gives the agent's action a density below 0.05, and errs (epsilon 0.05) and misses
-  (kappa 0.1) as the bench's human does. Both use the shipped suites' PVP backbone (the
-  reference code's BC term, bc_coef 20). Needs the metadrive extra (make install installs it).
+  (kappa 0.1) as the bench's human does. Both use the shipped suites' PVP backbone
+  (PVP4Real's BC term, bc_coef 20). Needs the metadrive extra (make install installs it).
 seeds: 3
 budget:
   env_steps: 25000

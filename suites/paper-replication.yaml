@@ -20,7 +20,7 @@ datasets:
 humans:
   recorded: {model: dataset, dataset: pvp-imperfect-v0}
 algorithms:
-  # The bench's PVP backbone (the reference code's BC term on human samples, bc_coef 20).
+  # The bench's PVP backbone (PVP4Real's BC term on human samples, bc_coef 20).
   pvp: {algo: pvp, bc_coef: 20}
   pvp_2to1: {algo: pvp_reweight, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 2.0}}
   pvp_3to1: {algo: pvp_reweight, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 3.0}}

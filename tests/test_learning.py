@@ -79,7 +79,7 @@ def test_pvp_learns_reach_over_its_cases(pvp_curves):
 
 @pytest.mark.parametrize("task", ["window-open-v3", "button-press-topdown-v3"])
 def test_pvp_with_the_bc_term_learns_other_tasks_while_the_human_steps_back(task):
-    """The suites' PVP backbone (the reference code's BC term on the human samples, bc_coef 20;
+    """The suites' PVP backbone (PVP4Real's BC term on the human samples, bc_coef 20;
     the paper's form does not learn these tasks within this budget: docs/algorithms.md) with
     the default human: the human's share of steps in the last fifth of training is at most
     half that of the first fifth, and the final success is at least 0.8."""
