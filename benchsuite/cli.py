@@ -280,6 +280,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         "env_steps": result.env_steps,
         "wall_s": result.wall_s,
         "train_s": result.train_s,
+        "time_s": result.time_s,
         "curve": result.curve,
         "compliance": result.compliance,
     }
@@ -306,7 +307,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         )
     console.print(
         f"{result.env_steps} env steps in {result.wall_s:.0f} s "
-        f"({result.env_steps / result.train_s:.0f} env-steps/s of training)"
+        f"({result.env_steps / result.train_s:.0f} env-steps/s of training): "
+        + ", ".join(f"{part} {seconds:.1f} s" for part, seconds in result.time_s.items())
     )
     return 0
 
@@ -382,9 +384,16 @@ def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> in
     import os
     from pathlib import Path
 
+    from benchsuite.report.document import describe_execution
     from benchsuite.report.runs import conflicts_with_folder
     from benchsuite.runner.display import RunDisplay
-    from benchsuite.runner.execute import execute, execute_on_ray, status_of, to_execute
+    from benchsuite.runner.execute import (
+        execute,
+        execute_on_ray,
+        log_execution,
+        status_of,
+        to_execute,
+    )
     from benchsuite.runner.plan import plan
 
     results = Path(args.results).resolve() / suite.name
@@ -449,9 +458,11 @@ def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> in
                     on_finish=display.finished,
                     progress_queue=updates,
                 )
+    execution = log_execution(results, outcome, args.executor, sys.argv)
     console.print(
         f"done {outcome.count('done')}, failed {outcome.count('failed')}, "
-        f"claimed by another command {outcome.count('claimed')}"
+        f"claimed by another command {outcome.count('claimed')}; " + describe_execution(execution),
+        highlight=False,
     )
     for summary in outcome.summaries:
         if summary["status"] == "failed":
@@ -604,6 +615,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from benchsuite.report.document import build_report, default_out, to_markdown
     from benchsuite.report.leaderboard import leaderboard
     from benchsuite.report.runs import choose_runs, load_runs
+    from benchsuite.runner.execute import read_executions
     from benchsuite.runner.rounds import read_rounds
     from benchsuite.runner.store import write_json, write_text
 
@@ -624,7 +636,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     baseline = None
     if args.baseline:
         baseline = leaderboard([run.summary for run in load_runs(Path(args.baseline))])
-    report = build_report(results, runs, comparisons, alpha, looks, rounds, baseline, notes)
+    report = build_report(
+        results, runs, comparisons, alpha, looks, rounds, baseline, notes, read_executions(results)
+    )
     out = Path(args.out) if args.out else default_out(results)
     if out != results / "report" and not args.out:
         console.print(f"{results} is committed: the report goes to {out} (--out chooses)")
@@ -683,6 +697,17 @@ def cmd_perf(args: argparse.Namespace) -> int:
     )
     console.print(table)
     console.print(f"ratio pvp / sb3 td3: [bold]{result['ratio']:.2f}[/]")
+    console.print(
+        f"pvp: an update {result['update_ms']:.2f} ms (GEMM {result['gemm_ms']:.2f} ms: "
+        f"{result['gemm_mflop']:.0f} MFLOP at {result['gemm_gflops']:.0f} GFLOPS measured here, "
+        f"the rest {result['update_other_ms']:.2f} ms); per env step: env {result['env_ms']:.2f} "
+        f"ms, human {result['human_ms']:.2f} ms, other {result['other_ms']:.2f} ms",
+        highlight=False,
+    )
+    console.print(
+        f"limit (GEMM + env + human): {result['limit_steps_per_s']:.0f} env-steps/s; pvp at "
+        f"[bold]{result['fraction_of_limit']:.2f}[/] of it"
+    )
     write_json(Path(args.out), result)
     console.print(f"written to {args.out}")
     return 0

@@ -16,8 +16,11 @@ Every step's `info` carries the step record:
     human_error     the human issued an undesired action (in control and violation)
     missed          the proposal was undesired and the human did not step in
 
-The same flags go to `self.log` (a ComplianceLog) for the compliance figures of any stretch.
+The same flags go to `self.log` (a ComplianceLog) for the compliance figures of any stretch,
+and the time the human takes to decide (its expert and its rule) to `self.human_s`.
 """
+
+import time
 
 import gymnasium as gym
 import numpy as np
@@ -35,6 +38,7 @@ class SharedControl(gym.Wrapper):
         self.human = human
         self.max_human_steps = max_human_steps
         self.human_steps = 0
+        self.human_s = 0.0
         self.log = ComplianceLog()
         self._low, self._high = env.action_space.low, env.action_space.high
         self._obs: np.ndarray | None = None
@@ -60,6 +64,7 @@ class SharedControl(gym.Wrapper):
         proposal = None
         if action is not None:
             proposal = np.clip(np.asarray(action, dtype=self._low.dtype), self._low, self._high)
+        start = time.perf_counter()
         if self.human_steps_left == 0:
             if proposal is None:
                 raise RuntimeError("the human's budget of steps is spent: it cannot demonstrate")
@@ -67,6 +72,7 @@ class SharedControl(gym.Wrapper):
             decided = HumanStep(False, False, False, None, violation, False)
         else:
             decided = self.human.step(self._obs, proposal)
+        self.human_s += time.perf_counter() - start
         takeover = decided.takeover
         self.human_steps += takeover
         executed = decided.action if takeover else proposal

@@ -7,6 +7,7 @@ is the same, the steps after it are not played, and the return is the return up 
 task's safety cost (`info["cost"]`, MetaDrive's crashes and leaving the road) is summed.
 """
 
+import contextlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -27,10 +28,13 @@ class Episode:
     cost: float = 0.0  # the task's safety cost over the episode (0 for a task without one)
 
 
-def run_episode(env: gym.Env, policy: Policy, goal=None, until_success: bool = False) -> Episode:
+def run_episode(
+    env: gym.Env, policy: Policy, goal=None, until_success: bool = False, seed: int | None = None
+) -> Episode:
     """One episode on `goal`; with `until_success` it ends at its first success (the success
-    is the same, its return and cost are those up to that step)."""
-    obs, _ = env.reset(options={"goal": goal})
+    is the same, its return and cost are those up to that step). `seed`: a seeded reset, which
+    starts the env as a new one (the task contract)."""
+    obs, _ = env.reset(seed=seed, options={"goal": goal})
     total, cost, steps, first_success = 0.0, 0.0, 0, None
     done = False
     while not done:
@@ -50,14 +54,25 @@ def evaluate(
     episodes: int,
     horizon: int | None = None,
     until_success: bool = False,
+    env: gym.Env | None = None,
 ) -> list[Episode]:
-    """Runs `policy` once on each of the task's first `episodes` evaluation goals."""
-    env = task.make_env(seed=0, horizon=horizon)
-    try:
+    """Runs `policy` once on each of the task's first `episodes` evaluation goals, in `env`
+    (an `evaluation_env` that a run reuses for all its evaluations) or, when None, in one made
+    here and closed after. The first episode's reset is seeded: it starts the env as a new
+    one, so a reused env plays what a new one plays."""
+    if env is not None:
         goals = task.eval_goals(episodes)
-        return [run_episode(env, policy, goal, until_success) for goal in goals]
-    finally:
-        env.close()
+        return [
+            run_episode(env, policy, goal, until_success, seed=0 if i == 0 else None)
+            for i, goal in enumerate(goals)
+        ]
+    with contextlib.closing(evaluation_env(task, horizon)) as new:
+        return evaluate(policy, task, episodes, horizon, until_success, new)
+
+
+def evaluation_env(task: Task, horizon: int | None = None) -> gym.Env:
+    """The env that evaluations run in (seed 0: its goals are given, not drawn)."""
+    return task.make_env(seed=0, horizon=horizon)
 
 
 def success_rate(episodes: list[Episode]) -> float:

@@ -1,10 +1,19 @@
-"""`make perf`: training speed of PVP-TD3 against stock SB3 TD3, measured in one invocation.
+"""`make perf`: training speed of PVP-TD3 against stock SB3 TD3, measured in one invocation,
+and where PVP's time goes.
 
 PVP-TD3 trains inside SharedControl with the default simulated human (its human share is
 reported); SB3's TD3 trains on the bare env with no callbacks. Both: [256, 256] networks,
 batch 128, one gradient step per env step, one torch thread, the same task and seed. Each
 measures `steps` env steps after `warmup` steps, evaluation excluded, in alternating rounds
 (A B A B) so that drifts of the machine hit both alike.
+
+The breakdown: PVP's measured steps split by the session's timers (updates, env, human, the
+rest), and one update's cost split into its matrix products and the rest. The matrix products
+of a few updates are recorded (shapes and strides of every mm / addmm / bmm / baddbmm, forward
+and backward) and run again alone: their time is the GEMM share of an update, their counted
+FLOPs over that time the machine's matmul rate on these shapes, measured in the same run. The
+limit is the env-steps/s that an update of GEMMs alone would allow with the measured env and
+human costs: 1 / (GEMM per update + env + human per step).
 """
 
 import time
@@ -12,24 +21,127 @@ import time
 import numpy as np
 import torch
 from stable_baselines3 import TD3
+from torch.utils._python_dispatch import TorchDispatchMode
 
 from benchsuite.algorithms.pvp import PVP, PVPConfig
+from benchsuite.errors import BadInput
 from benchsuite.humans import make_human
 from benchsuite.tasks import Task
 from benchsuite.training import Budget, Session
 
+aten = torch.ops.aten
+GEMMS = {
+    aten.mm.default: (0, 1),
+    aten.addmm.default: (1, 2),
+    aten.bmm.default: (0, 1),
+    aten.baddbmm.default: (1, 2),
+}
+"""The matrix-product ops and the positions of their two matrix operands."""
 
-def pvp_steps_per_s(task: Task, warmup: int, steps: int, seed: int) -> tuple[float, float]:
-    """(env steps per second, human share of the measured steps)."""
+
+class GemmRecorder(TorchDispatchMode):
+    """Records every matrix product run under it: (op, args as (shape, stride) or value)."""
+
+    def __init__(self):
+        super().__init__()
+        self.calls: list[tuple] = []
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        if func in GEMMS:
+            self.calls.append((func, _layouts(args), dict(kwargs or {})))
+        return func(*args, **(kwargs or {}))
+
+
+def _layouts(args) -> tuple:
+    return tuple((tuple(a.shape), a.stride()) if isinstance(a, torch.Tensor) else a for a in args)
+
+
+def gemm_flops(func, layouts) -> int:
+    first, second = (layouts[i][0] for i in GEMMS[func])
+    batch = first[0] if len(first) == 3 else 1
+    return 2 * batch * first[-2] * first[-1] * second[-1]
+
+
+def replay_seconds(calls: list[tuple], repeats: int = 20) -> float:
+    """Seconds that running the recorded products once takes, alone (the best of 5 timings of
+    `repeats` passes)."""
+    generator = torch.Generator().manual_seed(0)
+    prepared = [
+        (func, [_tensor(*a, generator) if isinstance(a, tuple) else a for a in layouts], kwargs)
+        for func, layouts, kwargs in calls
+    ]
+    best = float("inf")
+    for _ in range(5):
+        start = time.perf_counter()
+        for _ in range(repeats):
+            for func, args, kwargs in prepared:
+                func(*args, **kwargs)
+        best = min(best, (time.perf_counter() - start) / repeats)
+    return best
+
+
+def _tensor(shape, stride, generator) -> torch.Tensor:
+    """Random values laid out as recorded (an expanded operand has stride 0)."""
+    size = 1 + sum((n - 1) * s for n, s in zip(shape, stride, strict=True))
+    return torch.randn(size, generator=generator).as_strided(shape, stride)
+
+
+def update_gemms(algo: PVP, updates: int) -> dict:
+    """The matrix products of `updates` more updates of a trained PVP, per update: seconds
+    alone, FLOPs, and the rate."""
+    recorder = GemmRecorder()
+    with recorder:
+        for _ in range(updates):
+            algo.update(1.0)
+    seconds = replay_seconds(recorder.calls) / updates
+    flops = sum(gemm_flops(func, layouts) for func, layouts, _ in recorder.calls) / updates
+    return {
+        "gemm_ms": 1e3 * seconds,
+        "gemm_mflop": flops / 1e6,
+        "gemm_gflops": flops / seconds / 1e9,
+    }
+
+
+def pvp_window(task: Task, warmup: int, steps: int, seed: int) -> dict:
+    """PVP's measured steps: env-steps/s, the human's share of them, the cost per step of each
+    part (ms), and the GEMM split of an update."""
     env = task.make_env(seed)
     algo = PVP(PVPConfig(), env.observation_space, env.action_space, seed)
+    env.close()
     budget = Budget(env_steps=warmup + steps, eval_every=warmup, eval_episodes=1)
-    session = Session(task, make_human({}, task, seed), budget, seed, algo)
+    marks: dict[int, tuple] = {}
+
+    def mark(point: dict) -> None:  # the timers at the window's two ends
+        marks[point["env_steps"]] = (point, session.time_parts(0.0), algo.updates)
+
+    session = Session(task, make_human({}, task, seed), budget, seed, algo, on_evaluation=mark)
     algo.learn(session)
-    curve = {point["env_steps"]: point for point in session.result().curve}
-    start, end = curve[warmup], curve[warmup + steps]
+    session.result()
+    session.close()
+    (start, begun, first), (end, ended, last) = marks[warmup], marks[warmup + steps]
     seconds = end["train_s"] - start["train_s"]
-    return steps / seconds, (end["human_steps"] - start["human_steps"]) / steps
+    parts = {part: ended[part] - begun[part] for part in ("updates", "env", "human")}
+    updates = last - first
+    if updates == 0:
+        raise BadInput(
+            f"--warmup + --steps must pass PVP's learning_starts "
+            f"({algo.config.learning_starts}): no update was measured"
+        )
+    window = {
+        "steps_per_s": steps / seconds,
+        "human_share": (end["human_steps"] - start["human_steps"]) / steps,
+        "update_ms": 1e3 * parts["updates"] / updates,
+        "env_ms": 1e3 * parts["env"] / steps,
+        "human_ms": 1e3 * parts["human"] / steps,
+        "other_ms": 1e3 * (seconds - sum(parts.values())) / steps,
+        **update_gemms(algo, 2 * algo.config.policy_delay),
+    }
+    window["update_other_ms"] = window["update_ms"] - window["gemm_ms"]
+    updates_per_step = updates / steps
+    window["limit_steps_per_s"] = 1e3 / (
+        updates_per_step * window["gemm_ms"] + window["env_ms"] + window["human_ms"]
+    )
+    return window
 
 
 def sb3_td3_steps_per_s(task: Task, warmup: int, steps: int, seed: int) -> float:
@@ -52,6 +164,20 @@ def sb3_td3_steps_per_s(task: Task, warmup: int, steps: int, seed: int) -> float
     return steps / (time.perf_counter() - start)
 
 
+BREAKDOWN = (
+    "update_ms",
+    "gemm_ms",
+    "update_other_ms",
+    "gemm_mflop",
+    "gemm_gflops",
+    "env_ms",
+    "human_ms",
+    "other_ms",
+    "limit_steps_per_s",
+)
+"""PVP's breakdown in results/perf.json: means over the rounds."""
+
+
 def compare(
     task: Task,
     warmup: int = 1000,
@@ -61,14 +187,17 @@ def compare(
     progress=print,
 ) -> dict:
     torch.set_num_threads(1)
-    pvp, sb3, shares = [], [], []
+    windows, sb3 = [], []
     for round_ in range(1, rounds + 1):
-        rate, share = pvp_steps_per_s(task, warmup, steps, seed)
-        pvp.append(rate)
-        shares.append(share)
-        progress(f"round {round_}: pvp {rate:.1f} env-steps/s (human share {share:.2f})")
+        windows.append(pvp_window(task, warmup, steps, seed))
+        progress(
+            f"round {round_}: pvp {windows[-1]['steps_per_s']:.1f} env-steps/s "
+            f"(human share {windows[-1]['human_share']:.2f})"
+        )
         sb3.append(sb3_td3_steps_per_s(task, warmup, steps, seed))
         progress(f"round {round_}: sb3 td3 {sb3[-1]:.1f} env-steps/s")
+    pvp = [w["steps_per_s"] for w in windows]
+    breakdown = {key: float(np.mean([w[key] for w in windows])) for key in BREAKDOWN}
     return {
         "task": task.name,
         "warmup_steps": warmup,
@@ -80,5 +209,7 @@ def compare(
         "ratio": float(np.mean(pvp) / np.mean(sb3)),
         "pvp_rounds": pvp,
         "sb3_td3_rounds": sb3,
-        "pvp_human_share": float(np.mean(shares)),
+        "pvp_human_share": float(np.mean([w["human_share"] for w in windows])),
+        **breakdown,
+        "fraction_of_limit": float(np.mean(pvp)) / breakdown["limit_steps_per_s"],
     }

@@ -15,6 +15,7 @@ Algorithms drive the session; the session never calls into the algorithm except 
 import dataclasses
 import math
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import gymnasium as gym
@@ -24,7 +25,13 @@ import torch
 from benchsuite.algorithms import algorithm_class, make_algorithm
 from benchsuite.control import SharedControl
 from benchsuite.datasets.record import EpisodeRecorder
-from benchsuite.evaluation import evaluate, mean_cost, mean_return, success_rate
+from benchsuite.evaluation import (
+    evaluate,
+    evaluation_env,
+    mean_cost,
+    mean_return,
+    success_rate,
+)
 from benchsuite.humans import make_human
 from benchsuite.tasks import Task
 
@@ -78,6 +85,14 @@ class Transition:
     info: dict
 
 
+TIME_PARTS = ("updates", "env", "human", "evaluation", "other")
+"""The parts of a run's wall time (`RunResult.time_s`): the algorithm's gradient updates and
+refits (what it times with `session.timing("updates")`, the batches it assembles and the loss
+figures it logs there included), env steps and resets, the human's decision at each step
+(its expert and its rule, inside SharedControl), evaluation, and the rest (action selection,
+buffers, the session's own work)."""
+
+
 @dataclass
 class RunResult:
     curve: list[dict]
@@ -86,6 +101,7 @@ class RunResult:
     env_steps: int
     wall_s: float
     train_s: float  # wall time less evaluation
+    time_s: dict[str, float] = field(default_factory=dict)  # wall_s by TIME_PARTS
     episodes: list[dict] = field(default_factory=list)
     dataset_human_steps: int = 0  # human steps of a recorded human's dataset, not in compliance
     train_cost: float | None = None  # the task's safety cost over all training steps
@@ -142,11 +158,23 @@ class Session:
         self.train_cost = 0.0 if task.has_cost else None
         self._episode_return, self._episode_steps = 0.0, 0
         self._started = time.perf_counter()
-        self._eval_s = 0.0
+        self.seconds = {"updates": 0.0, "env": 0.0, "evaluation": 0.0}  # the human's: control
+        self._eval_env = None  # made at the first evaluation, kept for the others
         self._last_point = (0, 0)  # (env steps, human steps) at the previous curve point
-        self.obs, _ = self.env.reset(seed=seed)
+        with self.timing("env"):
+            self.obs, _ = self.env.reset(seed=seed)
         self.env.action_space.seed(seed)
         algorithm.bind(task)
+
+    @contextmanager
+    def timing(self, part: str):
+        """Adds the wall time of the block to `part` of the run's breakdown: "updates",
+        "env" or "evaluation"."""
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[part] += time.perf_counter() - start
 
     @property
     def running(self) -> bool:
@@ -179,7 +207,8 @@ class Session:
         if action is not None and not np.isfinite(action).all():
             raise TrainingDiverged(f"non-finite action {action} at env step {self.env_steps}")
         obs = self.obs
-        next_obs, reward, terminated, truncated, info = self.env.step(action)
+        with self.timing("env"):  # the human's share is moved to "human" in `result`
+            next_obs, reward, terminated, truncated, info = self.env.step(action)
         self.env_steps += 1
         self._episode_steps += 1
         self._episode_return += float(reward)
@@ -204,11 +233,17 @@ class Session:
             {"env_steps": self.env_steps, "return": self._episode_return, "success": success}
         )
         self._episode_return, self._episode_steps = 0.0, 0
-        self.obs, _ = self.env.reset()
+        with self.timing("env"):
+            self.obs, _ = self.env.reset()
 
     def close(self) -> None:
-        """Closes the training env (a MetaDrive env ends its simulator process)."""
-        self.env.close()
+        """Closes the training and evaluation envs (a MetaDrive env ends its simulator
+        process)."""
+        try:
+            self.env.close()
+        finally:
+            if self._eval_env is not None:
+                self._eval_env.close()
 
     def log(self, **values: float | None) -> None:
         """A row of the training log (train.csv); a NaN or infinite value stops the run
@@ -223,18 +258,19 @@ class Session:
     def _evaluate(self) -> None:
         if self.curve and self.curve[-1]["env_steps"] == self.env_steps:
             return
-        start = time.perf_counter()
-        with torch.no_grad():
+        with self.timing("evaluation"), torch.no_grad():
+            if self._eval_env is None:
+                self._eval_env = evaluation_env(self.task, self.budget.horizon)
             results = evaluate(
                 self.algorithm.act,
                 self.task,
                 self.budget.eval_episodes,
                 self.budget.horizon,
                 self.budget.eval_until_success,
+                self._eval_env,
             )
-        self._eval_s += time.perf_counter() - start
         human_steps = self.human_steps
-        train_s = time.perf_counter() - self._started - self._eval_s
+        train_s = time.perf_counter() - self._started - self.seconds["evaluation"]
         steps_since, human_since = (
             self.env_steps - self._last_point[0],
             human_steps - self._last_point[1],
@@ -257,6 +293,18 @@ class Session:
         if self.on_evaluation is not None:
             self.on_evaluation(self.curve[-1])
 
+    def time_parts(self, wall: float) -> dict[str, float]:
+        """The seconds of each of TIME_PARTS so far, `wall` seconds into the run: the human's
+        decisions are taken out of the env steps that hold them."""
+        human = self.control.human_s if self.control is not None else 0.0
+        parts = {
+            "updates": self.seconds["updates"],
+            "env": self.seconds["env"] - human,
+            "human": human,
+            "evaluation": self.seconds["evaluation"],
+        }
+        return {**parts, "other": wall - sum(parts.values())}
+
     def result(self, gamma: float = 0.99) -> RunResult:
         """The run's figures; evaluates the final policy first."""
         self._evaluate()
@@ -268,7 +316,8 @@ class Session:
             compliance=compliance,
             env_steps=self.env_steps,
             wall_s=wall,
-            train_s=wall - self._eval_s,
+            train_s=wall - self.seconds["evaluation"],
+            time_s=self.time_parts(wall),
             episodes=self.episodes,
             dataset_human_steps=self.dataset_human_steps,
             train_cost=self.train_cost,

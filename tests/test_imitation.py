@@ -67,6 +67,8 @@ def test_bc_collects_exactly_demo_steps_human_steps(reach):
     assert fits == [50, 60]  # a refit per eval_every chunk, and one at the end
     assert [row["rows"] for row in session.train_log] == [50.0, 60.0]
     assert all(np.isfinite(row["bc_loss"]) for row in session.train_log)
+    time_s = session.result().time_s  # the refits are the run's updates; the human demonstrated
+    assert time_s["updates"] > 0 and time_s["human"] > 0
 
 
 def test_bc_demonstrations_end_an_episode_once_it_succeeded(reach):
@@ -98,6 +100,7 @@ def test_hg_dagger_trains_on_exactly_the_takeover_steps_and_demos(reach):
     fits = _record_fits(algo)
     session = _session(task, algo, steps=140)
     algo.learn(session)
+    assert session.result().time_s["updates"] > 0
     takeover = np.array(session.env.log.columns["takeover"])
     labels = np.array(algo.data.labels)
     assert len(labels) == len(takeover) == session.env_steps == 140  # one row per env step

@@ -17,7 +17,7 @@ from conftest import flat, run_cli
 
 from benchsuite.config import load_suite
 from benchsuite.errors import BadInput
-from benchsuite.evaluation import evaluate, run_episode
+from benchsuite.evaluation import evaluate, evaluation_env, run_episode
 from benchsuite.humans.inspect import inspect_human
 from benchsuite.registry import TASKS
 from benchsuite.tasks.metadrive import EVAL_START, TRAINING_SCENARIOS
@@ -67,6 +67,17 @@ def test_the_task_makes_steps_and_evaluates():
     assert not set(TASK.eval_goals(50)) & set(TRAINING_SCENARIOS)  # held out
     episodes = evaluate(lambda obs: np.array([0.0, 1.0]), TASK, 2, horizon=40)
     assert [e.length for e in episodes] == [40, 40]  # full throttle, straight: not yet off road
+    # a run reuses one evaluation env (one simulator process): each evaluation's seeded reset
+    # starts a new engine in it, which replays a new process's episodes bit for bit
+    steer = lambda obs: np.array([np.tanh(obs[:20].sum() - 10.0), 0.8])  # noqa: E731
+    fresh = evaluate(steer, TASK, 2, horizon=40)
+    env = evaluation_env(TASK, horizon=40)
+    try:
+        env.reset(seed=5)
+        reused = [evaluate(steer, TASK, 2, 40, env=env) for _ in range(2)]
+    finally:
+        env.close()
+    assert reused[0] == reused[1] == fresh
     with pytest.raises(ValueError, match="expected a MetaDrive seed in range"):
         TASK.make_env(0).reset(options={"goal": 5})
 
@@ -164,7 +175,7 @@ def test_a_tiny_pvp_run_completes_with_the_cost_beside_the_violations(tmp_path):
     path.write_text(yaml.safe_dump(suite))
     done = run_cli("run", str(path), "--results", str(tmp_path / "results"), "--workers", "1")
     assert done.returncode == 0, done.stdout + done.stderr
-    (run,) = (tmp_path / "results" / "md").iterdir()
+    (run,) = (p for p in (tmp_path / "results" / "md").iterdir() if p.is_dir())
     summary = json.loads((run / "summary.json").read_text())
     assert summary["status"] == "done" and summary["env_steps"] == 300
     assert yaml.safe_load((run / "spec.yaml").read_text())["human"]["rule"] == "density"

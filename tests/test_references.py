@@ -48,6 +48,9 @@ def test_td3_trains_inside_the_session(reach):
     # the session's episodes are SB3's: 300 steps at horizon 50
     assert [episode["env_steps"] for episode in result.episodes] == [50, 100, 150, 200, 250, 300]
     assert result.compliance is None
+    # SB3's gradient steps are timed as the run's updates, and its own train method is back
+    assert result.time_s["updates"] > 0 and result.time_s["human"] == 0
+    assert "train" not in vars(algo.model)
 
 
 def test_td3_save_writes_a_zip_that_loads_into_a_fresh_instance(reach, tmp_path):

@@ -15,7 +15,7 @@ from conftest import flat, run_cli
 # The expert solves reach-v3; td3 that never starts learning acts at random and does not.
 SUITE = """\
 name: r
-seeds: {{min: 2, max: 4, step: 2}}
+seeds: {seeds}
 budget: {{env_steps: 40, eval_every: 40, eval_episodes: 1, horizon: 100}}
 tasks: [reach-v3]
 algorithms:
@@ -27,11 +27,15 @@ decide:
 """
 OBVIOUS = "{algorithm: expert, vs: random}"
 NONE = "{algorithm: expert_too, vs: expert}"
+# Two looks put each interval at 97.5%, where a verdict needs 7 differing pairs: an obvious
+# difference is decided by a first round of 8 seeds, and would not be by one of 4.
+OBVIOUS_SEEDS = "{min: 8, max: 12, step: 4}"
+FEW_SEEDS = "{min: 2, max: 4, step: 2}"
 
 
-def _suite(tmp_path, comparison: str):
+def _suite(tmp_path, comparison: str, seeds: str = FEW_SEEDS):
     path = tmp_path / "r.yaml"
-    path.write_text(SUITE.format(comparison=comparison))
+    path.write_text(SUITE.format(comparison=comparison, seeds=seeds))
     return path
 
 
@@ -45,15 +49,14 @@ def _seeds_run(results) -> set[int]:
 
 def test_an_obvious_difference_stops_after_the_first_round(tmp_path):
     results = tmp_path / "results"
-    done = run_cli(
-        "run", str(_suite(tmp_path, OBVIOUS)), "--results", str(results), "--workers", "2"
-    )
+    suite = _suite(tmp_path, OBVIOUS, OBVIOUS_SEEDS)
+    done = run_cli("run", str(suite), "--results", str(results), "--workers", "2")
     assert done.returncode == 0, done.stderr
     record = _rounds(results)
-    assert [r["seeds"] for r in record["rounds"]] == [2]
+    assert [r["seeds"] for r in record["rounds"]] == [8]
     assert record["rounds"][0]["comparisons"][0]["verdict"] == "better"
-    assert record["stopped"] == "every comparison decided at 2 seeds"
-    assert _seeds_run(results) == {0, 1}
+    assert record["stopped"] == "every comparison decided at 8 seeds"
+    assert _seeds_run(results) == set(range(8))
     assert "better" in done.stdout and "every comparison decided" in flat(done.stdout)
     report = run_cli("report", str(results / "r"), "--format", "json", "--no-plots")
     data = json.loads(report.stdout)

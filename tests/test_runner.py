@@ -47,6 +47,7 @@ SUMMARY_KEYS = {
     "bound",
     "bound_holds",
     "wall_s",
+    "time_s",
     "env_steps_per_s",
     "dataset_human_steps",
     "total_human_steps",
@@ -109,6 +110,11 @@ def test_end_on_success_unset_is_on_for_human_learners_and_off_for_td3(tmp_path)
     ]
 
 
+def _run_dirs(folder: Path) -> list[Path]:
+    """A suite's run folders (beside them: executions.jsonl, report/)."""
+    return sorted(p for p in folder.iterdir() if p.is_dir() and p.name != "report")
+
+
 def _command(path: Path, results: Path, *extra: str) -> list[str]:
     """`benchsuite run` on one worker, as a command line for subprocess."""
     return [
@@ -134,7 +140,11 @@ def test_a_suite_runs_on_two_workers_writes_its_files_and_resumes(tmp_path):
     results = tmp_path / "results"
     first = _run(path, results)
     assert first.returncode == 0, first.stdout + first.stderr
-    runs = sorted((results / "t").iterdir())
+    (execution,) = [json.loads(line) for line in (results / "t" / "executions.jsonl").open()]
+    assert execution["runs"] == 6 and execution["workers"] == 2
+    assert 0 < execution["parallel_efficiency"] <= 1.0
+    assert f"parallel efficiency {execution['parallel_efficiency']:.2f}" in first.stdout
+    runs = _run_dirs(results / "t")
     assert len(runs) == 6
     for run in runs:
         assert {p.name for p in run.iterdir()} >= {
@@ -147,16 +157,22 @@ def test_a_suite_runs_on_two_workers_writes_its_files_and_resumes(tmp_path):
         summary = json.loads((run / "summary.json").read_text())
         assert set(summary) >= SUMMARY_KEYS and summary["status"] == "done"
         assert summary["env_steps"] == 300
+        time_s = summary["time_s"]  # the wall time by part, every part measured
+        assert list(time_s) == ["updates", "env", "human", "evaluation", "other"]
+        assert sum(time_s.values()) == pytest.approx(summary["wall_s"])
+        assert min(time_s.values()) >= 0 and time_s["env"] > 0 and time_s["evaluation"] > 0
         curve = (run / "curve.csv").read_text().splitlines()
         assert curve[0].startswith("env_steps,success,return,human_steps,intervention_rate")
         assert len(curve) == 1 + 3  # points at 0, 150, 300
         if summary["algo"] == "expert":
             assert summary["human"] is None and summary["human_steps"] is None
             assert summary["final_success"] == 1.0
+            assert time_s["updates"] == 0 and time_s["human"] == 0
         else:  # one meaning per field; the discounted bound never fails
             assert summary["total_human_steps"] == summary["human_steps"] > 0
             assert summary["bound_discounted_holds"] is not False
             assert len(summary["intervention_rate_by_fifth"]) == 5
+            assert time_s["updates"] > 0 and time_s["human"] > 0
         repro = json.loads((run / "repro.json").read_text())
         assert repro["packages"]["torch"] and repro["command"]
     stamps = {run.name: (run / "summary.json").stat().st_mtime_ns for run in runs}
@@ -172,6 +188,8 @@ def test_a_suite_runs_on_two_workers_writes_its_files_and_resumes(tmp_path):
     for plot in ("success_curve", "return_curve", "success_vs_human_steps"):
         assert (results / "t" / "report" / f"{plot}.png").stat().st_size > 10_000
     assert "success_curve.png" in (results / "t" / "report" / "report.md").read_text()
+    report_json = json.loads((results / "t" / "report" / "report.json").read_text())
+    assert report_json["executions"] == [execution]  # the second command trained nothing
 
 
 def test_a_failing_run_is_saved_as_failed_and_the_others_complete(tmp_path):
@@ -246,14 +264,16 @@ def test_the_ray_executor_runs_the_same_runs_on_a_real_local_ray(tmp_path):
     results = tmp_path / "results"
     outcome = _run(path, results, "--executor", "ray")
     assert outcome.returncode == 0, outcome.stdout + outcome.stderr
-    runs = list((results / "t").iterdir())
+    runs = _run_dirs(results / "t")
     assert len(runs) == 6
     assert all(json.loads((r / "summary.json").read_text())["status"] == "done" for r in runs)
     pids = {json.loads((r / "repro.json").read_text())["pid"] for r in runs}
     assert len(pids) >= 2  # Ray worker processes, not the command's own
     local = tmp_path / "local"
     assert _run(path, local).returncode == 0
-    assert sorted(p.name for p in runs) == sorted(p.name for p in (local / "t").iterdir())
+    assert [p.name for p in runs] == [p.name for p in _run_dirs(local / "t")]
+    (execution,) = [json.loads(line) for line in (results / "t" / "executions.jsonl").open()]
+    assert execution["executor"] == "ray" and execution["runs"] == 6
 
 
 @pytest.mark.parametrize("bad", ["--workers 0", "--executor dask", "--address auto"])
@@ -261,3 +281,34 @@ def test_bad_run_flags(tmp_path, bad):
     path = _suite(tmp_path, "pvp: {algo: pvp}\n")
     outcome = run_cli("run", str(path), *bad.split())
     assert outcome.returncode == 2 and "Traceback" not in outcome.stderr
+
+
+def test_the_executions_log_survives_a_line_cut_short_and_counts_only_runs_trained(tmp_path):
+    from benchsuite.runner.execute import Outcome
+    from benchsuite.runner.store import append_json_line, read_json_lines
+
+    log = tmp_path / "executions.jsonl"
+    append_json_line(log, {"n": 1})
+    with log.open("a") as file:  # a command killed while it wrote its line
+        file.write('{"n": 2, "cut')
+    append_json_line(log, {"n": 3})
+    assert read_json_lines(log) == [{"n": 1}, {"n": 3}]
+    assert read_json_lines(tmp_path / "none.jsonl") == []
+    # two runs trained on 4 workers in 10 s, 6 s and 4 s of session each, one claimed elsewhere:
+    # the runs could use 2 of the workers
+    outcome = Outcome(
+        [
+            {"run_id": "a", "status": "done", "wall_s": 6.0},
+            {"run_id": "b", "status": "failed", "wall_s": 4.0},
+            {"run_id": "c", "status": "claimed"},
+        ],
+        workers=4,
+        wall_s=10.0,
+    )
+    assert outcome.execution() == {
+        "runs": 2,
+        "workers": 4,
+        "wall_s": 10.0,
+        "run_wall_s": 10.0,
+        "parallel_efficiency": 0.5,
+    }

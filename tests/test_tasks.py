@@ -214,6 +214,32 @@ def test_an_evaluation_until_success_has_the_same_success_and_stops_at_it():
     assert [e.length for e in random_agent] == [50, 50]  # no success: the full horizon
 
 
+def test_one_evaluation_env_reused_gives_what_fresh_envs_give():
+    """A run keeps one evaluation env for all its evaluations; each evaluation starts it with
+    a seeded reset, so a reused env plays what a fresh one plays, bit for bit, and what an
+    evaluation played before the reuse (unseeded resets in a new env)."""
+    from benchsuite.evaluation import evaluate, evaluation_env, run_episode
+
+    task = TASKS.get("push-v3")
+    rng = np.random.default_rng(0)
+    weights = rng.normal(size=(39, 4)).astype(np.float32)
+    policy = lambda obs: np.tanh(obs.astype(np.float32) @ weights)  # noqa: E731
+    env = evaluation_env(task, horizon=60)
+    try:
+        env.reset(seed=7)  # the env has played other episodes before
+        env.step(np.ones(4, np.float32))
+        reused = [evaluate(policy, task, 3, 60, env=env) for _ in range(2)]
+    finally:
+        env.close()
+    fresh = evaluate(policy, task, 3, 60)
+    assert reused[0] == reused[1] == fresh
+    before = evaluation_env(task, horizon=60)
+    try:
+        assert [run_episode(before, policy, goal) for goal in task.eval_goals(3)] == fresh
+    finally:
+        before.close()
+
+
 # --- experts ------------------------------------------------------------------------------------
 
 

@@ -19,6 +19,7 @@ from benchsuite.config import Comparison, load_suite
 from benchsuite.report.comparisons import compare
 from benchsuite.report.stats import (
     BOOTSTRAP_REPS,
+    fewest_pairs,
     iqm_with_interval,
     paired_difference,
     seeds_needed,
@@ -79,6 +80,11 @@ def test_verdicts_on_a_clearly_better_and_an_equal_algorithm():
 
 
 def _summaries(cells: dict[str, np.ndarray]) -> list[dict]:
+    return _cells_summaries(cells, TASKS)
+
+
+def _cells_summaries(cells: dict[str, np.ndarray], tasks: list[str]) -> list[dict]:
+    """Finished runs with these (seeds, tasks) score matrices, one per algorithm."""
     return [
         {
             "algorithm": name,
@@ -90,7 +96,7 @@ def _summaries(cells: dict[str, np.ndarray]) -> list[dict]:
         }
         for name, matrix in cells.items()
         for seed in range(len(matrix))
-        for t, task in enumerate(TASKS)
+        for t, task in enumerate(tasks)
     ]
 
 
@@ -117,6 +123,34 @@ def test_the_seeds_needed_follow_the_paired_variance():
     assert seeds_needed(-0.1, -0.3, 0.1, 5) == 21
     assert seeds_needed(0.2, 0.0, 0.4, 3) == 4  # touching 0: one seed more
     assert seeds_needed(0.0, -0.1, 0.1, 5) is None
+
+
+def test_no_verdict_from_fewer_differing_pairs_than_a_sign_flip_test_needs():
+    # 2^(1 - n) <= 1 - level: 6 pairs at 95%, 7 at 97.5% (2 comparisons), 9 at 1 - 0.05/7
+    assert [fewest_pairs(level) for level in (0.95, 0.975, 1 - 0.05 / 7)] == [6, 7, 9]
+    # every sign pattern of n pairs is equally likely under "no difference": all n of one sign
+    # has probability 2^(1 - n), which falls to 1 - level first at fewest_pairs
+    for level in (0.95, 0.975, 0.99):
+        n = fewest_pairs(level)
+        assert 2.0 ** (1 - n) <= 1 - level < 2.0 ** (2 - n)
+    # three seeds on one task, every pair +0.1 to +0.3: the bootstrap interval excludes 0, as
+    # it does for a chance pattern one time in four; the report does not call it better
+    x, y = np.array([[0.6], [0.4], [0.7]]), np.array([[0.3], [0.3], [0.5]])
+    assert paired_difference([x], [y])["diff_low"] > 0
+    summaries = _cells_summaries({"a": x, "b": y}, ["reach-v3"])
+    (entry,), _ = compare(summaries, [Comparison(algorithm="a", vs="b")])
+    assert entry["verdict"] == "unresolved" and entry["why"] == "too few differing pairs: 3 < 6"
+    assert entry["seeds_needed"] == 6  # the seeds of the one task that a verdict needs at least
+    # the same differences on enough pairs decide
+    many = [{**s, "seed": s["seed"] + 3 * k} for k in range(3) for s in summaries]
+    (entry,), _ = compare(many, [Comparison(algorithm="a", vs="b")])
+    assert entry["verdict"] == "better" and entry["why"] is None
+    # tied pairs have no sign: 4 differing pairs and 4 ties at 1.0 are still too few
+    ties = np.array([[1.0, 0.6], [1.0, 0.5], [1.0, 0.7], [1.0, 0.8]])
+    tied = _cells_summaries({"a": ties, "b": ties - [[0.0, 0.3]]}, ["reach-v3", "push-v3"])
+    (entry,), _ = compare(tied, [Comparison(algorithm="a", vs="b")])
+    assert entry["diff_low"] > 0 and entry["why"] == "too few differing pairs: 4 < 6"
+    assert entry["seeds_needed"] == 6  # half the pairs tie: 6 seeds for 6 that differ
 
 
 def test_a_group_side_is_its_best_member_chosen_in_every_resample():

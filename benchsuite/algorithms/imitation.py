@@ -104,6 +104,10 @@ class ImitationLearner(Algorithm):
         return np.isin(labels, (DEMO, INTERVENTION)).astype(np.float32)
 
     def fit(self, session) -> None:
+        with session.timing("updates"):
+            self._fit(session)
+
+    def _fit(self, session) -> None:
         labels = np.asarray(self.data.labels)
         weights = self.row_weights(labels)
         rows = np.flatnonzero(weights > 0)

@@ -157,11 +157,12 @@ class PVP(Algorithm):
             step = session.step(proposal)
             self.store(step)
             if session.env_steps > cfg.learning_starts:
-                for _ in range(cfg.gradient_steps):
-                    if not self.update(session.env_steps / total):
-                        break  # neither buffer holds a batch yet (the sources break too)
-                    if self.updates % cfg.log_every == 0:
-                        session.log(**self._flush_stats())
+                with session.timing("updates"):
+                    for _ in range(cfg.gradient_steps):
+                        if not self.update(session.env_steps / total):
+                            break  # neither buffer holds a batch yet (the sources break too)
+                        if self.updates % cfg.log_every == 0:
+                            session.log(**self._flush_stats())
 
     def preload(self, recording) -> None:
         """The dataset's human rows go to the human buffer, its agent rows to the agent's."""

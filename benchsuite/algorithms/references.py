@@ -108,7 +108,17 @@ class TD3Reference(Algorithm):
 
     def learn(self, session) -> None:
         self.model.set_env(SessionEnv(session))
-        self.model.learn(session.budget.env_steps)
+        sb3_train = self.model.train  # SB3 calls it for its gradient steps: timed as updates
+
+        def timed_train(*args, **kwargs):
+            with session.timing("updates"):
+                return sb3_train(*args, **kwargs)
+
+        self.model.train = timed_train
+        try:
+            self.model.learn(session.budget.env_steps)
+        finally:
+            del self.model.train  # the model's own method again (it is saved and reused)
 
     def save(self, path: Path) -> Path:
         file = Path(path).with_suffix(".zip")

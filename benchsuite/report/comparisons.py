@@ -3,7 +3,8 @@ controlled over the whole report.
 
 Each comparison is the difference of IQM of final success, algorithm minus reference, on the
 (task, seed) cells both have, with a paired stratified bootstrap interval (`stats`), and its
-verdict: `better` or `worse` when the interval excludes 0, else `unresolved`. The family-wise
+verdict: `better` or `worse` when the interval excludes 0 and enough pairs differ for a
+sign-flip test to decide at its level (`stats.fewest_pairs`), else `unresolved`. The family-wise
 error rate `alpha` is split evenly (Bonferroni) over the m comparisons of the report and the
 L looks at the data a suite with rounds of seeds may take (each round decides on its data):
 every interval is read at level 1 - alpha / (m L), so that the chance of any wrong verdict in
@@ -12,13 +13,14 @@ verdict one statement (Holm's step-down would decide more but then an interval a
 can disagree). With several humans, each comparison is made once per human.
 """
 
+import math
 from collections import defaultdict
 
 import numpy as np
 
 from benchsuite.config import Comparison, Decide
 from benchsuite.errors import BadInput
-from benchsuite.report.stats import paired_difference, seeds_needed, verdict
+from benchsuite.report.stats import fewest_pairs, paired_difference, seeds_needed, verdict
 
 
 def design(
@@ -123,9 +125,17 @@ def _entry(comparison: Comparison, human: str | None, cells: dict, level: float)
     ]
     stats = paired_difference(matrices[0], matrices[1], level)
     decided = verdict(stats["diff_low"], stats["diff_high"])
+    # a tied pair has no sign to flip: only the pairs that differ count (the best members')
+    differing = matrices[0][stats["best_x"]] != matrices[1][stats["best_y"]]
+    pairs, fewest = int(np.count_nonzero(differing)), fewest_pairs(level)
+    why = None
+    if pairs < fewest:
+        decided, why = "unresolved", f"too few differing pairs: {pairs} < {fewest}"
     needed = None
     if decided == "unresolved":
         needed = seeds_needed(stats["diff"], stats["diff_low"], stats["diff_high"], len(seeds))
+        if needed is not None:  # and enough differing pairs, at this share of ties
+            needed = max(needed, math.ceil(fewest * len(seeds) / max(pairs, 1)))
     return {
         **entry,
         **{key: stats[key] for key in ("diff", "diff_low", "diff_high", "prob_improvement")},
@@ -134,7 +144,7 @@ def _entry(comparison: Comparison, human: str | None, cells: dict, level: float)
         "vs_best": y[stats["best_y"]],
         "verdict": decided,
         "seeds_needed": needed,
-        "why": None,
+        "why": why,
     }
 
 

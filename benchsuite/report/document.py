@@ -18,6 +18,7 @@ from benchsuite.report.leaderboard import (
     shown_columns,
 )
 from benchsuite.report.runs import Run
+from benchsuite.report.stats import fewest_pairs
 
 
 def build_report(
@@ -29,6 +30,7 @@ def build_report(
     rounds: dict | None = None,
     baseline: list[dict] | None = None,
     notes: list[str] = (),
+    executions: list[dict] = (),
 ) -> dict:
     summaries = [run.summary for run in runs]
     rows = leaderboard(summaries)
@@ -55,6 +57,7 @@ def build_report(
             ((run.spec or {}).get("budget") or {}).get("eval_until_success") for run in runs
         ),
         "rounds": rounds,
+        "executions": list(executions),
         "notes": list(notes),
     }
 
@@ -109,13 +112,23 @@ def describe_correction(correction: dict) -> str:
     return (
         f"family-wise error rate {correction['alpha']:g}, Bonferroni over {spread}: each "
         f"interval at {100 * correction['level']:.4g}%; better / worse: the interval of the "
-        f"difference excludes 0"
+        f"difference excludes 0 and at least {fewest_pairs(correction['level'])} (task, seed) "
+        "pairs differ (with fewer, no sign-flip test can decide at this level)"
     )
 
 
 def describe_rounds(rounds: dict) -> str:
     counts = " -> ".join(str(r["seeds"]) for r in rounds["rounds"]) or "none yet"
     return f"rounds of seeds: {counts} seeds per cell; {rounds['stopped']}"
+
+
+def describe_execution(execution: dict) -> str:
+    """A `run` command's execution: its runs' wall time over workers x wall time."""
+    return (
+        f"{execution['runs']} runs on {execution['workers']} workers in "
+        f"{execution['wall_s']:,.0f} s, their wall times {execution['run_wall_s']:,.0f} s: "
+        f"parallel efficiency {execution['parallel_efficiency']:.2f}"
+    )
 
 
 def signed(value: float | None) -> str:
@@ -144,7 +157,7 @@ def comparison_cells(entry: dict) -> dict[str, str]:
         "diff": interval,
         "prob": prob,
         "prob_point": prob.split(" ")[0],
-        "verdict": entry["verdict"],
+        "verdict": entry["verdict"] + (f" ({entry['why']})" if entry.get("why") else ""),
         "seeds": str(entry["seeds"]),
         "seeds_needed": "-" if entry["seeds_needed"] is None else str(entry["seeds_needed"]),
     }
@@ -186,6 +199,12 @@ def to_markdown(report: dict, plots: list[str]) -> str:
         )
     if report["rounds"]:
         text += "\n" + describe_rounds(report["rounds"]) + ".\n"
+    if report["executions"]:
+        text += (
+            "\nExecutions (`run` commands, oldest first): "
+            + "; ".join(describe_execution(execution) for execution in report["executions"])
+            + ".\n"
+        )
     text += "\n## Final success per task\n\n"
     text += "Mean over the seeds, and each seed's value in seed order.\n\n"
     text += _task_table(report["per_task"], _success_cell)

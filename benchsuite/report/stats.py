@@ -153,6 +153,17 @@ def verdict(low: float, high: float) -> str:
     return "unresolved"
 
 
+def fewest_pairs(level: float) -> int:
+    """The fewest differing (task, seed) pairs at which a sign-flip (randomisation) test of a
+    paired difference, which assumes nothing of the scores' distribution, can reach `level`.
+    Under "no difference" each differing pair's sign is a coin flip: n pairs have 2^n equally
+    likely sign patterns, and the two most extreme (every pair one way) together have
+    probability 2 / 2^n, so such a test cannot decide at `level` while 2^(1 - n) > 1 - level.
+    The percentile bootstrap knows nothing of this: with 3 pairs all of one sign, its interval
+    never holds 0, though such a pattern comes about by chance one time in four."""
+    return math.ceil(1.0 - math.log2(1.0 - level) - 1e-9)
+
+
 def seeds_needed(diff: float, low: float, high: float, seeds: int) -> int | None:
     """The fewest seeds at which an interval as wide (per seed) as this one would exclude 0
     around a difference of this size: its half-width towards 0 shrinks as 1 / sqrt(seeds), so

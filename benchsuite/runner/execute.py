@@ -24,7 +24,15 @@ from pathlib import Path
 
 from benchsuite.registry import TASKS
 from benchsuite.runner.plan import RunSpec
-from benchsuite.runner.store import Claim, read_json, write_csv, write_json, write_yaml
+from benchsuite.runner.store import (
+    Claim,
+    append_json_line,
+    read_json,
+    read_json_lines,
+    write_csv,
+    write_json,
+    write_yaml,
+)
 from benchsuite.training import Budget, train
 
 SUMMARY_FIGURES = (
@@ -52,6 +60,7 @@ SUMMARY_FIGURES = (
     "train_cost",
     "eval_cost",
     "wall_s",
+    "time_s",
     "env_steps_per_s",
 )
 """The figures of summary.json (null where they do not apply or the run failed)."""
@@ -89,6 +98,27 @@ def status_of(run_dir: Path) -> str:
     """done, failed, pruned, or pending (no summary: never run, or killed half-way)."""
     summary = read_json(run_dir / "summary.json")
     return summary["status"] if summary else "pending"
+
+
+EXECUTIONS_FILE = "executions.jsonl"
+"""Each `run` command's execution in a suite's results folder: one line per command (per round
+of seeds), kept across resumptions."""
+
+
+def log_execution(results: Path, outcome: "Outcome", executor: str, command: list[str]) -> dict:
+    """Appends the execution's figures (Outcome.execution) to the folder's log; returns them."""
+    record = {
+        "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "executor": executor,
+        "command": command,
+        **outcome.execution(),
+    }
+    append_json_line(results / EXECUTIONS_FILE, record)
+    return record
+
+
+def read_executions(results: Path) -> list[dict]:
+    return read_json_lines(results / EXECUTIONS_FILE)
 
 
 def to_execute(runs: list[RunSpec], results: Path, force: bool, retry_failed: bool) -> list:
@@ -183,6 +213,7 @@ def _summary(spec: dict, status: str, result=None, error: str | None = None) -> 
             train_cost=result.train_cost,
             eval_cost=result.curve[-1].get("cost"),
             wall_s=result.wall_s,
+            time_s=result.time_s,
             env_steps_per_s=result.env_steps / result.train_s if result.train_s else None,
         )
         if result.compliance is not None:  # human effort: online, a recorded human's dataset
@@ -258,6 +289,25 @@ def worker_init() -> None:
 @dataclass
 class Outcome:
     summaries: list[dict] = field(default_factory=list)
+    workers: int = 1  # the processes (or Ray CPUs) the runs were given
+    wall_s: float = 0.0  # the wall time of the whole execution, workers' start included
+
+    def execution(self) -> dict:
+        """The execution's figures: the runs it trained (not those another command claimed),
+        their wall times (`wall_s`, each run's training session) summed, and the parallel
+        efficiency: that sum over the wall time of the workers the runs could use (no more
+        than the runs). Below 1.0 by workers waiting for work and by what falls outside a
+        run's session (the workers' start, building each run's algorithm, writing its files)."""
+        trained = [summary for summary in self.summaries if summary["status"] != "claimed"]
+        run_wall_s = sum(summary.get("wall_s") or 0.0 for summary in trained)
+        usable = max(1, min(self.workers, len(trained)))
+        return {
+            "runs": len(trained),
+            "workers": self.workers,
+            "wall_s": self.wall_s,
+            "run_wall_s": run_wall_s,
+            "parallel_efficiency": run_wall_s / (usable * self.wall_s),
+        }
 
     def add(self, run: RunSpec, fetch: Callable[[], dict], on_finish=None) -> None:
         """Records the summary that `fetch` returns; a worker that died counts as failed."""
@@ -283,7 +333,8 @@ def execute(
     progress_queue=None,
 ) -> Outcome:
     """Runs `runs` on `workers` local processes; calls back as runs start and finish."""
-    outcome = Outcome()
+    outcome = Outcome(workers=workers)
+    start = time.perf_counter()
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(workers, mp_context=context, initializer=worker_init) as pool:
         futures = {}
@@ -300,6 +351,7 @@ def execute(
             futures[future] = run
         for future in as_completed(futures):
             outcome.add(futures[future], future.result, on_finish)
+    outcome.wall_s = time.perf_counter() - start
     return outcome
 
 
@@ -321,6 +373,7 @@ def execute_on_ray(
 
     # Recorded humans read their datasets where this command does (a shared folder).
     runtime_env = {"env_vars": {DATASETS_VARIABLE: os.environ.get(DATASETS_VARIABLE, "")}}
+    start = time.perf_counter()
     if address is None:
         ray.init(
             num_cpus=workers,
@@ -338,10 +391,11 @@ def execute_on_ray(
             ): run
             for run in runs
         }
-        outcome = Outcome()
+        outcome = Outcome(workers=int(ray.cluster_resources().get("CPU", workers)))
         while pending:
             (ready,), _ = ray.wait(list(pending), num_returns=1)
             outcome.add(pending.pop(ready), lambda ref=ready: ray.get(ref), on_finish)
+        outcome.wall_s = time.perf_counter() - start
         return outcome
     finally:
         ray.shutdown()

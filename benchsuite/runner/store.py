@@ -73,6 +73,36 @@ def read_json(path: Path):
         return None
 
 
+def append_json_line(path: Path, record: dict) -> None:
+    """Adds a record to a JSON-lines log with one append-mode write call (on a local file
+    system the lines of two commands do not mix); a last line that a kill cut short is ended
+    first, so it spoils no other record."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    line = json.dumps(record, allow_nan=False) + "\n"
+    descriptor = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        if os.fstat(descriptor).st_size and not path.read_bytes().endswith(b"\n"):
+            line = "\n" + line
+        os.write(descriptor, line.encode())
+    finally:
+        os.close(descriptor)
+
+
+def read_json_lines(path: Path) -> list[dict]:
+    """A JSON-lines log's records ([] if there is none; a line cut short is left out)."""
+    try:
+        lines = path.read_text().splitlines()
+    except OSError:
+        return []
+    records = []
+    for line in lines:
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return records
+
+
 class Claim:
     """A run's claim file, created exclusively: two `run` commands on one results folder
     train each run once between them. A claim whose process is gone (killed, even by

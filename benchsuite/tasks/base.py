@@ -2,8 +2,9 @@
 safe driving with the `metadrive` extra).
 
 Contract of the envs a task makes:
-- `reset(seed=s)` reseeds the env's own goal sampler; `reset(options={"goal": g})` starts an
-  episode on goal `g`, one of `eval_goals(n)`;
+- `reset(seed=s)` reseeds the env's own goal sampler and starts as a new env made with seed
+  `s` would (a run reuses one evaluation env on that promise); `reset(options={"goal": g})`
+  starts an episode on goal `g`, one of `eval_goals(n)`;
 - every step's `info` has `success` (this step) and `is_success` (True once the episode has
   succeeded at any step so far, the episode's success as the benchmark counts it);
 - a task with a safety cost (`has_cost`) puts each step's cost in `info["cost"]`; the benchmark

@@ -4,7 +4,10 @@ and this env talks to it through a socket.
 Scenarios are the task's goals: `reset(seed=s)` reseeds the env's own scenario sampler, which
 draws each training episode's scenario from the task's training scenarios;
 `reset(options={"goal": g})` plays scenario `g` (an evaluation scenario). The child starts on
-the first reset, so an env made only for its spaces costs nothing.
+the first reset, so an env made only for its spaces costs nothing. A seeded reset of an env
+that has played starts a new engine in the child first: MetaDrive's physics keeps
+float-level traces from one episode to the next, and a seeded reset must start as a new env
+would (the task contract), which is what lets a run reuse one evaluation env.
 """
 
 import contextlib
@@ -53,6 +56,8 @@ class MetaDriveEnv(gym.Env):
             raise ValueError(f"scenario {goal!r}: expected a MetaDrive seed in {self._playable}")
         self.scenario = int(goal)
         self._t, self._cost = 0, 0.0
+        if seed is not None and self._process is not None:
+            self._call("renew")
         obs = self._call("reset", self.scenario)
         return obs, {"scenario": self.scenario}
 

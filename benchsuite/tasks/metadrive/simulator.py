@@ -50,10 +50,12 @@ def _no_asset_download() -> None:
 
 def serve(connection: Connection) -> None:
     """Reads the config, then answers ("reset", scenario) and ("step", action) until
-    ("close",) or the parent's end."""
+    ("close",) or the parent's end; ("renew",) replaces the simulator by a new one (a new
+    engine plays exactly what a new process plays, in a second rather than several)."""
     simulator = None
     try:
-        simulator = make_simulator(connection.recv())
+        config = connection.recv()
+        simulator = make_simulator(config)
         connection.send(("ok", simulator.observation_space.shape))
         while True:
             try:
@@ -62,6 +64,12 @@ def serve(connection: Connection) -> None:
                 return
             if command == "close":
                 return
+            if command == "renew":
+                simulator.close()
+                simulator = None
+                simulator = make_simulator(config)
+                connection.send(("ok", None))
+                continue
             try:
                 connection.send(("ok", _answer(simulator, command, *args)))
             except Exception:
