@@ -5,7 +5,7 @@ description: >-
   interventions per task (collected once by PVP-TD3 with the bench's slightly imperfect
   simulated human, epsilon 0.05 and kappa 0.1); the agents then gather their own data online
   without further human help. Three tasks, five seeds, 10,000 env steps per run. Measured
-  wall time: 56 min on 2 cores (the datasets 3.4 min), 2026-12-14.
+  wall time: 108 min on 2 cores with tests beside it, the datasets included, 2026-12-17.
 extends: base/meta-world.yaml
 seeds: 5
 tasks: [reach-v3, button-press-topdown-v3, pick-place-v3]
