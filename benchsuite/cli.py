@@ -11,6 +11,7 @@ import traceback
 from rich.console import Console
 from rich.table import Table
 
+from benchsuite.devices import DEVICES, resolve_device
 from benchsuite.errors import BadInput
 from benchsuite.humans import make_human
 from benchsuite.humans.inspect import AGENTS
@@ -266,8 +267,11 @@ def cmd_train(args: argparse.Namespace) -> int:
     budget = Budget(
         args.env_steps, args.eval_every, args.eval_episodes, args.horizon, args.end_on_success
     )
-    with console.status(f"training {algorithm['algo']} on {task.name}, seed {args.seed}"):
-        model, result = train(task, algorithm, human, budget, args.seed)
+    device = resolve_device(args.device)
+    with console.status(
+        f"training {algorithm['algo']} on {task.name}, seed {args.seed}, on {device}"
+    ):
+        model, result = train(task, algorithm, human, budget, args.seed, device=device)
     if args.save:
         from pathlib import Path
 
@@ -277,6 +281,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         "algorithm": algorithm,
         "human": human,
         "seed": args.seed,
+        "device": str(device),
         "env_steps": result.env_steps,
         "wall_s": result.wall_s,
         "train_s": result.train_s,
@@ -341,6 +346,15 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     if args.address and args.executor != "ray":
         raise BadInput("--address names a Ray cluster: use it with --executor ray")
+    if args.executor == "ray":
+        if args.device == "cuda":
+            raise BadInput(
+                "--device cuda: the Ray executor gives each run one CPU and no GPU "
+                "(allowed with --executor ray: auto, cpu)"
+            )
+        args.device = "cpu"  # Ray hides the GPUs from tasks that do not ask for one
+    if not args.dry_run:
+        resolve_device(args.device)  # a missing GPU is an error before any run
     suite = load_suite(args.suite, args.set)
     with use_root(datasets_root(args.results)):  # for this command and its workers
         if suite.decide is None or args.dry_run:
@@ -457,6 +471,7 @@ def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> in
                     sys.argv,
                     on_finish=display.finished,
                     progress_queue=updates,
+                    device=args.device,
                 )
     execution = log_execution(results, outcome, args.executor, sys.argv)
     console.print(
@@ -733,8 +748,16 @@ def _run_study(args: argparse.Namespace) -> int:
 
     results = Path(args.results).resolve()
     console.print(f"study {args.study}: {args.workers} worker(s)")
+    resolve_device(args.device)  # a missing GPU is an error before any trial
     study, spec, storage, failed = run_study(
-        Path(args.study), args.set, results, args.storage, args.n_trials, args.workers, sys.argv
+        Path(args.study),
+        args.set,
+        results,
+        args.storage,
+        args.n_trials,
+        args.workers,
+        sys.argv,
+        args.device,
     )
     console.print(trials_table(study, spec))
     _print_study_state(study, storage)
@@ -790,6 +813,16 @@ def _print_study_state(study, storage: str) -> None:
             f"{state['best_values']}",
             highlight=False,
         )
+
+
+def _device_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--device",
+        choices=DEVICES,
+        default="cpu",
+        help="where the torch learners compute (default: cpu; auto: CUDA where torch sees a "
+        "GPU, else the CPU); recorded in each run's repro.json, not part of its id",
+    )
 
 
 def _positive_int(text: str) -> int:
@@ -882,6 +915,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--dry-run", action="store_true", help="print the plan, run nothing")
     run.add_argument("--force", action="store_true", help="redo every run")
     run.add_argument("--retry-failed", action="store_true", help="redo the failed runs")
+    _device_argument(run)
     run.set_defaults(handler=cmd_run)
 
     collect = commands.add_parser(
@@ -978,6 +1012,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run until the study holds N finished trials in all (default: the file's n_trials)",
     )
     study_run.add_argument("--workers", type=_positive_int, default=1, help="worker processes")
+    _device_argument(study_run)
     study_run.set_defaults(handler=cmd_study_run)
     study_show.add_argument("--json", action="store_true")
     study_show.set_defaults(handler=cmd_study_show)
@@ -999,6 +1034,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     training.add_argument("--seed", type=int, default=0)
     training.add_argument("--save", help="write the final policy to this path")
+    _device_argument(training)
     training.add_argument("--json", action="store_true")
     training.set_defaults(handler=cmd_train)
 

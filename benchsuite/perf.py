@@ -112,7 +112,7 @@ def pvp_window(task: Task, warmup: int, steps: int, seed: int) -> dict:
     marks: dict[int, tuple] = {}
 
     def mark(point: dict) -> None:  # the timers at the window's two ends
-        marks[point["env_steps"]] = (point, session.time_parts(0.0), algo.updates)
+        marks[point["env_steps"]] = (point, session.time_parts(), algo.updates)
 
     session = Session(task, make_human({}, task, seed), budget, seed, algo, on_evaluation=mark)
     algo.learn(session)

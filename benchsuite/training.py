@@ -14,6 +14,7 @@ Algorithms drive the session; the session never calls into the algorithm except 
 
 import dataclasses
 import math
+import os
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -23,6 +24,7 @@ import numpy as np
 import torch
 
 from benchsuite.algorithms import algorithm_class, make_algorithm
+from benchsuite.algorithms.base import CPU
 from benchsuite.control import SharedControl
 from benchsuite.datasets.record import EpisodeRecorder
 from benchsuite.evaluation import (
@@ -293,9 +295,10 @@ class Session:
         if self.on_evaluation is not None:
             self.on_evaluation(self.curve[-1])
 
-    def time_parts(self, wall: float) -> dict[str, float]:
-        """The seconds of each of TIME_PARTS so far, `wall` seconds into the run: the human's
-        decisions are taken out of the env steps that hold them."""
+    def time_parts(self, wall: float | None = None) -> dict[str, float]:
+        """The seconds of each of TIME_PARTS so far (`other` only when given the `wall`
+        seconds of the run so far): the human's decisions are taken out of the env steps that
+        hold them."""
         human = self.control.human_s if self.control is not None else 0.0
         parts = {
             "updates": self.seconds["updates"],
@@ -303,6 +306,8 @@ class Session:
             "human": human,
             "evaluation": self.seconds["evaluation"],
         }
+        if wall is None:
+            return parts
         return {**parts, "other": wall - sum(parts.values())}
 
     def result(self, gamma: float = 0.99) -> RunResult:
@@ -335,18 +340,24 @@ def train(
     on_progress=None,
     on_evaluation=None,
     record: bool = False,
+    device: torch.device = CPU,
 ):
     """Trains one algorithm with one human on one task and seed: (algorithm, RunResult).
     Seeds torch, numpy's global generator and the env; one torch thread, deterministic torch.
     `on_evaluation` sees each point of the curve as it is made (and may stop the run by
     raising). A recorded human's dataset is preloaded into the algorithm first; `record`
-    keeps every step (the result's `recorded` episodes, for a dataset)."""
+    keeps every step (the result's `recorded` episodes, for a dataset). `device` holds the
+    torch learners' networks (`resolve_device`)."""
     torch.set_num_threads(1)
+    if device.type == "cuda":  # deterministic cuBLAS needs a fixed workspace (torch < 2.10)
+        os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")
     torch.use_deterministic_algorithms(True)  # a rerun on one machine gives the same numbers
     torch.manual_seed(seed)
     np.random.seed(seed)
     env = task.make_env(seed, budget.horizon)
-    algorithm = make_algorithm(algorithm_spec, env.observation_space, env.action_space, seed)
+    algorithm = make_algorithm(
+        algorithm_spec, env.observation_space, env.action_space, seed, device=device
+    )
     env.close()
     uses_human = algorithm_class(algorithm_spec).uses_human
     budget = budget.for_algorithm(uses_human)

@@ -29,17 +29,41 @@ def _session(task, algo, steps: int, eval_every: int | None = None, seed: int = 
     return Session(task, human, budget, seed, algo)
 
 
-def _record_fits(algo) -> list[int]:
-    """Wraps `algo.fit`: the dataset size at each refit."""
+def _record_fits(algo, updates: list[int] | None = None) -> list[int]:
+    """Wraps `algo.fit`: the dataset size at each refit (and, into `updates`, the gradient
+    steps each one takes)."""
     sizes: list[int] = []
     fit = algo.fit
 
     def recording(session):
         sizes.append(len(algo.data))
-        fit(session)
+        if updates is not None:
+            updates.append(_steps_of(algo, lambda: fit(session)))
+        else:
+            fit(session)
 
     algo.fit = recording
     return sizes
+
+
+def _learn_recording_fits(task, algo, steps: int):
+    """(session, dataset size at each fit, gradient steps of each fit) of `algo.learn`."""
+    updates: list[int] = []
+    fits = _record_fits(algo, updates)
+    session = _session(task, algo, steps=steps)
+    algo.learn(session)
+    return session, fits, updates
+
+
+def _steps_of(algo, call) -> int:
+    """The optimiser steps that `call()` takes."""
+    steps = []
+    hook = algo.optimizer.register_step_post_hook(lambda *_: steps.append(1))
+    try:
+        call()
+    finally:
+        hook.remove()
+    return len(steps)
 
 
 # --------------------------------------------------------------------------- bc
@@ -97,25 +121,29 @@ def test_hg_dagger_trains_on_exactly_the_takeover_steps_and_demos(reach):
     task, spaces = reach
     config = HGDAggerConfig(initial_demo_steps=20, refit_every=30, **TINY)
     algo = HGDAgger(config, *spaces, seed=0)
-    fits = _record_fits(algo)
-    session = _session(task, algo, steps=140)
-    algo.learn(session)
+    session, fits, updates = _learn_recording_fits(task, algo, 145)
     assert session.result().time_s["updates"] > 0
     takeover = np.array(session.env.log.columns["takeover"])
     labels = np.array(algo.data.labels)
-    assert len(labels) == len(takeover) == session.env_steps == 140  # one row per env step
+    assert len(labels) == len(takeover) == session.env_steps == 145  # one row per env step
     assert (labels[:20] == DEMO).all()
     novice = slice(20, None)
     assert takeover[novice].any() and not takeover[novice].all()  # the human gated the novice
     np.testing.assert_array_equal(labels[novice] == INTERVENTION, takeover[novice])
     used = algo.row_weights(labels) > 0
     np.testing.assert_array_equal(used, takeover)  # demos are takeover steps too
-    # every refit used the human-controlled rows so far, and only those
-    assert fits == [20, 50, 80, 110, 140]
-    assert [row["rows"] for row in session.train_log] == [float(takeover[:n].sum()) for n in fits]
+    # every refit used the human-controlled rows so far, and only those; the first (from
+    # scratch) took updates_per_fit, each later one 2 steps per new human row
+    assert fits == [20, 50, 80, 110, 140, 145]  # the last on the rows after the last refit
+    new_rows = np.diff([0, *fits])
+    human_rows = [int(takeover[n - new : n].sum()) for n, new in zip(fits, new_rows, strict=True)]
+    assert updates == [TINY["updates_per_fit"], *(2 * h for h in human_rows[1:])]
+    assert 0 in updates  # a chunk without a takeover adds nothing to learn: no refit
+    fitted = [n for n, steps in zip(fits, updates, strict=True) if steps]
+    assert [row["rows"] for row in session.train_log] == [float(takeover[:n].sum()) for n in fitted]
     # the rows hold the executed (human) actions
     behaviour = np.stack(algo.data.actions)
-    assert behaviour.shape == (140, 4)
+    assert behaviour.shape == (145, 4)
     assert np.abs(behaviour).max() <= 1.0
 
 
@@ -239,11 +267,13 @@ def _expected_sirius_labels(log: dict, demos: int, window: int) -> list[int]:
 def test_sirius_run_labels_the_pre_intervention_rows(reach):
     task, spaces = reach
     window = 10
-    config = SiriusConfig(initial_demo_steps=15, refit_every=50, pre_window=window, **TINY)
+    # with every refit at updates_per_fit (the form before 2026-12-17), this run holds a
+    # takeover at an episode's first step (checked below)
+    config = SiriusConfig(
+        initial_demo_steps=15, refit_every=50, pre_window=window, updates_per_new_row=None, **TINY
+    )
     algo = Sirius(config, *spaces, seed=0)
-    fits = _record_fits(algo)
-    session = _session(task, algo, steps=150)
-    algo.learn(session)
+    session, fits, updates = _learn_recording_fits(task, algo, 150)
     log = session.env.log.columns
     labels = algo.data.labels
     assert labels == _expected_sirius_labels(log, demos=15, window=window)
@@ -262,6 +292,19 @@ def test_sirius_run_labels_the_pre_intervention_rows(reach):
     # Sirius keeps every row: each refit used the whole dataset
     # after the demos, every refit_every env steps, and once more on the last rows
     assert fits == [15, 65, 115, 150]
+    assert updates == [TINY["updates_per_fit"]] * 4
+    assert [row["rows"] for row in session.train_log] == [float(n) for n in fits]
+
+
+def test_sirius_refits_take_half_a_step_per_new_row(reach):
+    task, spaces = reach
+    config = SiriusConfig(initial_demo_steps=15, refit_every=50, **TINY)
+    algo = Sirius(config, *spaces, seed=0)
+    session, fits, updates = _learn_recording_fits(task, algo, 151)
+    # Sirius trains on every row, rollouts included: each refit after the first takes
+    # ceil(0.5 x the rows added since the last fit), the final one on the last row too
+    assert fits == [15, 65, 115, 151]
+    assert updates == [TINY["updates_per_fit"], 25, 25, 18]
     assert [row["rows"] for row in session.train_log] == [float(n) for n in fits]
 
 

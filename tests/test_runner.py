@@ -175,6 +175,7 @@ def test_a_suite_runs_on_two_workers_writes_its_files_and_resumes(tmp_path):
             assert time_s["updates"] > 0 and time_s["human"] > 0
         repro = json.loads((run / "repro.json").read_text())
         assert repro["packages"]["torch"] and repro["command"]
+        assert repro["device"] == "cpu" and repro["gpu"] is None  # the default
     stamps = {run.name: (run / "summary.json").stat().st_mtime_ns for run in runs}
     again = _run(path, results)
     assert again.returncode == 0 and "6 already finished, 0 to run" in " ".join(

@@ -4,10 +4,11 @@ An algorithm entry of a suite is a mapping whose `algo` names the registered cla
 class's `Config` (a pydantic model, extra keys are errors) validates the rest.
 """
 
+import torch
 from pydantic import ValidationError
 
 from benchsuite.algorithms import imitation, pvp, references
-from benchsuite.algorithms.base import Algorithm
+from benchsuite.algorithms.base import CPU, Algorithm
 from benchsuite.errors import BadInput, from_validation_error
 from benchsuite.registry import ALGORITHMS
 
@@ -27,9 +28,16 @@ def validate_algorithm(spec: dict, where: str = "algorithm"):
         raise from_validation_error(error, where) from None
 
 
-def make_algorithm(spec: dict, observation_space, action_space, seed: int, where="algorithm"):
+def make_algorithm(
+    spec: dict,
+    observation_space,
+    action_space,
+    seed: int,
+    where: str = "algorithm",
+    device: torch.device = CPU,
+):
     config = validate_algorithm(spec, where)
-    return algorithm_class(spec, where)(config, observation_space, action_space, seed)
+    return algorithm_class(spec, where)(config, observation_space, action_space, seed, device)
 
 
 __all__ = ["imitation", "make_algorithm", "pvp", "references", "validate_algorithm"]

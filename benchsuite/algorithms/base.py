@@ -4,9 +4,13 @@ An algorithm is a registered class with a pydantic `Config` (extra keys are erro
 built from its config, the task's spaces and a seed, trains by driving a `Session` (the run's
 env, budget, evaluation and logs) and acts deterministically for evaluation:
 
-    algo = ALGORITHMS.get(spec["algo"])(config, observation_space, action_space, seed)
+    algo = ALGORITHMS.get(spec["algo"])(config, observation_space, action_space, seed, device)
     algo.learn(session)
     action = algo.act(obs)
+
+`device` is where a torch learner keeps its networks and computes its updates; the numpy side
+(observations, actions, buffers, the random draws that pick batches) stays on the CPU, so a
+run draws the same batches and noise on every device.
 """
 
 from abc import ABC, abstractmethod
@@ -19,6 +23,8 @@ import torch
 from pydantic import BaseModel, ConfigDict
 
 from benchsuite.errors import BadInput
+
+CPU = torch.device("cpu")
 
 
 class AlgorithmConfig(BaseModel):
@@ -38,11 +44,13 @@ class Algorithm(ABC):
         observation_space: gym.spaces.Box,
         action_space: gym.spaces.Box,
         seed: int,
+        device: torch.device = CPU,
     ):
         self.config = config
         self.observation_space = observation_space
         self.action_space = action_space
         self.seed = seed
+        self.device = device
 
     def bind(self, task) -> None:
         """Called once with the run's task before the first evaluation (the expert needs it)."""
@@ -74,13 +82,21 @@ class Algorithm(ABC):
     def save(self, path: Path) -> Path:
         """Writes the final policy to `path` with the suffix .pt; returns the file written."""
         file = Path(path).with_suffix(".pt")
-        torch.save(self.policy_state(), file)
+        torch.save(_on_cpu(self.policy_state()), file)  # loads on any machine
         return file
 
     def load(self, path: Path) -> None:
-        self.load_policy_state(torch.load(Path(path).with_suffix(".pt"), weights_only=True))
+        file = Path(path).with_suffix(".pt")
+        self.load_policy_state(torch.load(file, map_location=self.device, weights_only=True))
 
     @classmethod
     def describe(cls) -> str:
         doc = (cls.__doc__ or "").strip()
         return doc.splitlines()[0] if doc else cls.__name__
+
+
+def _on_cpu(state):
+    """A (nested) state dict with its tensors on the CPU."""
+    if isinstance(state, dict):
+        return {key: _on_cpu(value) for key, value in state.items()}
+    return state.cpu() if isinstance(state, torch.Tensor) else state

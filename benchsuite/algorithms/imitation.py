@@ -9,21 +9,27 @@ on (state, action) rows; they differ in which rows they gather and how each row 
 - hg_dagger (Kelly et al., 2019): optional BC warm start on `initial_demo_steps`; then the
   novice acts and the human gates it through SharedControl; only the human-controlled
   (state, human action) pairs are aggregated, and the novice is refit on the aggregate every
-  `refit_every` env steps. Robot-controlled steps are never trained on.
+  `refit_every` env steps. Robot-controlled steps are never trained on. Refits are
+  incremental: the policy and its optimiser carry over, and a refit takes
+  `updates_per_new_row` gradient steps per row that it trains on added since the last fit
+  (none when none was added); the first fit, from scratch, takes `updates_per_fit`.
 - sirius (Liu et al., RSS 2023): the same data stream as hg_dagger, but every row is kept,
   labelled demo, intervention, pre-intervention (the `pre_window` agent steps before a takeover
   start in the same episode) or rollout, and weighted so that each class takes its target share
   of the loss mass: weight = target share / observed share, uniform sampling. Targets (the
   paper's): intervention 0.5, pre-intervention 0.002, demos their natural share, rollouts the rest.
+  It trains on every row, so its refits take `updates_per_new_row` = 0.5 steps per new row:
+  about as many steps a run as hg_dagger's 2 per new human row.
 """
 
+import math
 from typing import Literal
 
 import numpy as np
 import torch
 from pydantic import Field
 
-from benchsuite.algorithms.base import Algorithm, AlgorithmConfig
+from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig
 from benchsuite.algorithms.networks import mlp_policy
 from benchsuite.registry import ALGORITHMS
 
@@ -34,7 +40,11 @@ class ImitationConfig(AlgorithmConfig):
     hidden: list[int] = Field(default_factory=lambda: [256, 256], description="MLP widths")
     learning_rate: float = Field(1e-3, gt=0.0)
     batch_size: int = Field(256, ge=1)
-    updates_per_fit: int = Field(1000, ge=1, description="gradient steps per refit")
+    updates_per_fit: int = Field(
+        1000,
+        ge=1,
+        description="gradient steps per fit (hg_dagger, sirius: of the first fit, from scratch)",
+    )
 
 
 class BCConfig(ImitationConfig):
@@ -50,10 +60,24 @@ class HGDAggerConfig(ImitationConfig):
     initial_demo_steps: int = Field(0, ge=0, description="BC warm start (human steps)")
     demo_until_success: bool = Field(True, description="as bc's, for the warm start")
     refit_every: int = Field(500, ge=1, description="env steps between refits")
+    updates_per_new_row: float | None = Field(
+        2.0,
+        gt=0.0,
+        description="gradient steps per trained row (here: human row) added since the last "
+        "fit, at each refit after the first (None: updates_per_fit at every refit, the form "
+        "before 2026-12-17)",
+    )
 
 
 class SiriusConfig(HGDAggerConfig):
     algo: Literal["sirius"] = "sirius"
+    updates_per_new_row: float | None = Field(
+        0.5,
+        gt=0.0,
+        description="gradient steps per trained row (here: every row) added since the last "
+        "fit, at each refit after the first (None: updates_per_fit at every refit, the form "
+        "before 2026-12-17)",
+    )
     intervention_share: float = Field(0.5, gt=0.0, lt=1.0)
     pre_intervention_share: float = Field(0.002, ge=0.0, lt=1.0)
     pre_window: int = Field(15, ge=0, description="agent steps before a takeover start")
@@ -85,48 +109,62 @@ class Dataset:
 class ImitationLearner(Algorithm):
     """An MLP policy fit by weighted regression onto the actions of a Dataset."""
 
-    def __init__(self, config: ImitationConfig, observation_space, action_space, seed: int):
-        super().__init__(config, observation_space, action_space, seed)
+    def __init__(
+        self, config: ImitationConfig, observation_space, action_space, seed: int, device=CPU
+    ):
+        super().__init__(config, observation_space, action_space, seed, device)
         torch.manual_seed(seed)
-        self.generator = torch.Generator().manual_seed(seed)
+        self.generator = torch.Generator().manual_seed(seed)  # on the CPU on every device
         obs_dim, act_dim = observation_space.shape[0], action_space.shape[0]
-        self.policy = mlp_policy(obs_dim, act_dim, config.hidden)
+        self.policy = mlp_policy(obs_dim, act_dim, config.hidden).to(device)
         self.optimizer = torch.optim.Adam(self.policy.parameters(), lr=config.learning_rate)
         self.data = Dataset()
         self.fits = 0
+        self.fitted_rows = 0  # rows of the dataset at the last fit
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         with torch.no_grad():
-            return self.policy(torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0))[0].numpy()
+            obs = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
+            return self.policy(obs.unsqueeze(0))[0].cpu().numpy()
 
     def row_weights(self, labels: np.ndarray) -> np.ndarray:
         """Per-row loss weight; rows of weight 0 are left out."""
         return np.isin(labels, (DEMO, INTERVENTION)).astype(np.float32)
 
-    def fit(self, session) -> None:
-        with session.timing("updates"):
-            self._fit(session)
+    def fit_updates(self) -> int:
+        """Gradient steps of the next fit."""
+        return self.config.updates_per_fit
 
-    def _fit(self, session) -> None:
+    def fit(self, session) -> None:
+        updates = self.fit_updates()
+        if updates:
+            with session.timing("updates"):
+                self._fit(session, updates)
+
+    def _fit(self, session, updates: int) -> None:
         labels = np.asarray(self.data.labels)
         weights = self.row_weights(labels)
         rows = np.flatnonzero(weights > 0)
         if len(rows) == 0:
             return
-        obs = torch.from_numpy(np.stack(self.data.obs)[rows])
-        actions = torch.from_numpy(np.stack(self.data.actions)[rows])
-        row_weights = torch.from_numpy(weights[rows])
-        total = 0.0
-        for _ in range(self.config.updates_per_fit):
-            index = torch.randint(0, len(rows), (self.config.batch_size,), generator=self.generator)
+        obs = torch.from_numpy(np.stack(self.data.obs)[rows]).to(self.device)
+        actions = torch.from_numpy(np.stack(self.data.actions)[rows]).to(self.device)
+        row_weights = torch.from_numpy(weights[rows]).to(self.device)
+        # all the fit's batch rows drawn at once (the same draws as one batch at a time) and
+        # moved once; the loss summed in float64 on the device, as a Python float would be
+        size = (updates, self.config.batch_size)
+        indices = torch.randint(0, len(rows), size, generator=self.generator).to(self.device)
+        total = torch.zeros((), dtype=torch.float64, device=self.device)
+        for index in indices:
             error = ((self.policy(obs[index]) - actions[index]) ** 2).mean(dim=1)
             loss = (row_weights[index] * error).mean()
             self.optimizer.zero_grad(set_to_none=True)
             loss.backward()
             self.optimizer.step()
-            total += float(loss.detach())
+            total += loss.detach()
         self.fits += 1
-        session.log(bc_loss=total / self.config.updates_per_fit, rows=float(len(rows)))
+        self.fitted_rows = len(self.data)
+        session.log(bc_loss=float(total) / updates, rows=float(len(rows)))
 
     def preload(self, recording) -> None:
         """A dataset's rows in order: human-controlled ones as interventions, the others as
@@ -196,6 +234,14 @@ class HGDAgger(ImitationLearner):
     """HG-DAgger: the human gates the novice; BC on the aggregated human-controlled steps."""
 
     Config = HGDAggerConfig
+
+    def fit_updates(self) -> int:
+        per_row = self.config.updates_per_new_row
+        if per_row is None or self.fits == 0:
+            return self.config.updates_per_fit
+        weights = self.row_weights(np.asarray(self.data.labels))
+        new_rows = int(np.count_nonzero(weights[self.fitted_rows :] > 0))
+        return math.ceil(round(per_row * new_rows, 9))  # 0.1 * 30 is 3 steps, not 4
 
     def learn(self, session) -> None:
         cfg = self.config

@@ -45,7 +45,7 @@ import numpy as np
 import torch
 from pydantic import Field, model_validator
 
-from benchsuite.algorithms.base import Algorithm, AlgorithmConfig
+from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig
 from benchsuite.algorithms.buffers import ReplayBuffer
 from benchsuite.algorithms.networks import TwinCritic, mlp_policy
 from benchsuite.algorithms.ratios import FixedRatio, Ratio, RatioConfig
@@ -107,16 +107,16 @@ class PVP(Algorithm):
 
     Config = PVPConfig
 
-    def __init__(self, config: PVPConfig, observation_space, action_space, seed: int):
-        super().__init__(config, observation_space, action_space, seed)
+    def __init__(self, config: PVPConfig, observation_space, action_space, seed: int, device=CPU):
+        super().__init__(config, observation_space, action_space, seed, device)
         torch.manual_seed(seed)
         self.rng = np.random.default_rng(seed)
-        self.generator = torch.Generator().manual_seed(seed)
+        self.generator = torch.Generator().manual_seed(seed)  # on the CPU on every device
         obs_dim, act_dim = observation_space.shape[0], action_space.shape[0]
-        self.actor = mlp_policy(obs_dim, act_dim, config.hidden)
-        self.critic = TwinCritic(obs_dim, act_dim, config.hidden)
-        self.actor_target = mlp_policy(obs_dim, act_dim, config.hidden)
-        self.critic_target = TwinCritic(obs_dim, act_dim, config.hidden)
+        self.actor = mlp_policy(obs_dim, act_dim, config.hidden).to(device)
+        self.critic = TwinCritic(obs_dim, act_dim, config.hidden).to(device)
+        self.actor_target = mlp_policy(obs_dim, act_dim, config.hidden).to(device)
+        self.critic_target = TwinCritic(obs_dim, act_dim, config.hidden).to(device)
         self.actor_target.load_state_dict(self.actor.state_dict())
         self.critic_target.load_state_dict(self.critic.state_dict())
         for target in (self.actor_target, self.critic_target):
@@ -136,11 +136,13 @@ class PVP(Algorithm):
         self.updates = 0  # gradient steps taken
         self.attempts = 0  # update calls, skipped ones included: the policy delay counts these
         self.ratio_now = self.ratio.value(0.0)
-        self._stats = torch.full((config.log_every, len(LOG_FIELDS)), float("nan"))
+        self._nan = torch.tensor(float("nan"), device=device)
+        self._stats = torch.full((config.log_every, len(LOG_FIELDS)), float("nan"), device=device)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         with torch.no_grad():
-            return self.actor(torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0))[0].numpy()
+            obs = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
+            return self.actor(obs.unsqueeze(0))[0].cpu().numpy()
 
     def curve_extras(self) -> dict:
         return {"ratio": self.ratio_now}
@@ -214,16 +216,18 @@ class PVP(Algorithm):
             if n > 0
         ]
         if len(parts) == 1:
-            return parts[0]
-        return {key: torch.cat([part[key] for part in parts]) for key in parts[0]}
+            batch = parts[0]
+        else:
+            batch = {key: torch.cat([part[key] for part in parts]) for key in parts[0]}
+        return {key: column.to(self.device) for key, column in batch.items()}
 
     def sample_weights(self, n_human: int, n_agent: int, ratio: float) -> torch.Tensor | None:
         if not (self.weigh_loss and n_human and n_agent):
             return None
         return torch.cat(
             [
-                torch.full((n_human,), 2.0 * ratio / (1.0 + ratio)),
-                torch.full((n_agent,), 2.0 / (1.0 + ratio)),
+                torch.full((n_human,), 2.0 * ratio / (1.0 + ratio), device=self.device),
+                torch.full((n_agent,), 2.0 / (1.0 + ratio), device=self.device),
             ]
         )
 
@@ -244,7 +248,7 @@ class PVP(Algorithm):
         critic_loss.backward()
         self.critic_optimizer.step()
         self.updates += 1
-        bc = torch.tensor(float("nan"))
+        bc = self._nan
         if self.attempts % cfg.policy_delay == 0:
             actor_loss, bc_term = self.actor_loss(batch, weights)
             if bc_term is not None:
@@ -260,9 +264,8 @@ class PVP(Algorithm):
         if weights is not None:
             share = float(weights[:n_human].sum() / weights.sum())
         row = (self.updates - 1) % cfg.log_every
-        self._stats[row] = torch.stack(
-            [torch.tensor(share), q_human, q_agent, td, proxy, bc, torch.tensor(ratio)]
-        )
+        figures = torch.tensor([share, ratio], device=self.device)
+        self._stats[row] = torch.stack([figures[0], q_human, q_agent, td, proxy, bc, figures[1]])
         return True
 
     def intervention(self, batch: dict) -> torch.Tensor:
@@ -278,7 +281,8 @@ class PVP(Algorithm):
         obs, behavior = batch["obs"], batch["behavior_action"]
         size = len(obs)
         with torch.no_grad():
-            noise = torch.randn(behavior.shape, generator=self.generator) * cfg.target_noise
+            noise = torch.randn(behavior.shape, generator=self.generator).to(self.device)
+            noise = noise * cfg.target_noise
             noise = noise.clamp(-cfg.target_noise_clip, cfg.target_noise_clip)
             next_action = (self.actor_target(batch["next_obs"]) + noise).clamp(-1.0, 1.0)
             next_q = self.critic_target(batch["next_obs"], next_action).min(dim=0).values
@@ -301,9 +305,8 @@ class PVP(Algorithm):
         else:
             proxy = (pv_rows * intervention).mean(dim=1).sum()
         loss = td + cfg.proxy_coef * proxy
-        nan = torch.tensor(float("nan"))
-        q_human = q_behavior[0, :n_human].mean().detach() if n_human else nan
-        q_agent = q_novice[0, :n_human].mean().detach() if n_human else nan
+        q_human = q_behavior[0, :n_human].mean().detach() if n_human else self._nan
+        q_agent = q_novice[0, :n_human].mean().detach() if n_human else self._nan
         return loss, td.detach(), proxy.detach(), q_human, q_agent
 
     def actor_loss(self, batch: dict, weights: torch.Tensor | None):

@@ -10,7 +10,7 @@ from pydantic import Field
 from stable_baselines3 import TD3
 from stable_baselines3.common.noise import NormalActionNoise
 
-from benchsuite.algorithms.base import Algorithm, AlgorithmConfig
+from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig
 from benchsuite.registry import ALGORITHMS
 
 
@@ -25,8 +25,8 @@ class ExpertReference(Algorithm):
     Config = ExpertConfig
     uses_human = False
 
-    def __init__(self, config, observation_space, action_space, seed):
-        super().__init__(config, observation_space, action_space, seed)
+    def __init__(self, config, observation_space, action_space, seed, device=CPU):
+        super().__init__(config, observation_space, action_space, seed, device)
         self.expert = None  # bound to the session's task
 
     def bind(self, task) -> None:
@@ -83,8 +83,8 @@ class TD3Reference(Algorithm):
     Config = TD3Config
     uses_human = False
 
-    def __init__(self, config: TD3Config, observation_space, action_space, seed: int):
-        super().__init__(config, observation_space, action_space, seed)
+    def __init__(self, config: TD3Config, observation_space, action_space, seed: int, device=CPU):
+        super().__init__(config, observation_space, action_space, seed, device)
         cfg = config
         act_dim = action_space.shape[0]
         self.model = TD3(
@@ -99,7 +99,7 @@ class TD3Reference(Algorithm):
             action_noise=NormalActionNoise(np.zeros(act_dim), cfg.action_noise * np.ones(act_dim)),
             policy_kwargs={"net_arch": list(cfg.hidden)},
             seed=seed,
-            device="cpu",
+            device=device,
         )
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -126,4 +126,4 @@ class TD3Reference(Algorithm):
         return file
 
     def load(self, path: Path) -> None:
-        self.model = TD3.load(Path(path).with_suffix(".zip"), device="cpu")
+        self.model = TD3.load(Path(path).with_suffix(".zip"), device=self.device)

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
+from benchsuite.algorithms.base import CPU
+from benchsuite.devices import describe_device, resolve_device
 from benchsuite.registry import TASKS
 from benchsuite.runner.plan import RunSpec
 from benchsuite.runner.store import (
@@ -137,10 +139,12 @@ def execute_run(
     planned_status: str,
     progress=None,
     on_evaluation=None,
+    device: str = "cpu",
 ) -> dict:
     """Trains one run (in a worker process) and writes its files; returns its summary.
     A run that another command claimed, or finished since it was planned, is left alone.
-    `on_evaluation` sees each curve point and may raise RunPruned."""
+    `on_evaluation` sees each curve point and may raise RunPruned. `device` is a `--device`
+    name, resolved here (where the run computes) and recorded in repro.json."""
     run_dir = Path(run_dir)
     claim = Claim(run_dir)
     if not claim.acquire():
@@ -150,8 +154,9 @@ def execute_run(
         return {"run_id": spec["run_id"], "status": "claimed"}
     start = time.time()
     try:
+        torch_device = resolve_device(device)
         write_yaml(run_dir / "spec.yaml", spec)
-        write_json(run_dir / "repro.json", repro(command))
+        write_json(run_dir / "repro.json", repro(command, torch_device))
         budget = Budget(**spec["budget"])
         report = _reporter(progress, spec["run_id"])
         model, result = train(
@@ -162,6 +167,7 @@ def execute_run(
             spec["seed"],
             on_progress=report,
             on_evaluation=on_evaluation,
+            device=torch_device,
         )
         write_csv(run_dir / "curve.csv", result.curve)
         if result.train_log:
@@ -239,7 +245,7 @@ def package_versions() -> dict[str, str | None]:
     return {name: package(name) for name in PACKAGES}
 
 
-def repro(command: list[str]) -> dict:
+def repro(command: list[str], device=CPU) -> dict:
     def git(*args: str):
         try:
             done = subprocess.run(
@@ -265,6 +271,7 @@ def repro(command: list[str]) -> dict:
         "pid": os.getpid(),
         "command": command,
         "torch_threads": 1,
+        **describe_device(device),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
 
@@ -328,11 +335,12 @@ def execute(
     results: Path,
     workers: int,
     command: list[str],
-    on_start=None,
     on_finish=None,
     progress_queue=None,
+    device: str = "cpu",
 ) -> Outcome:
-    """Runs `runs` on `workers` local processes; calls back as runs start and finish."""
+    """Runs `runs` on `workers` local processes (their torch learners on `device`); calls
+    back as runs finish."""
     outcome = Outcome(workers=workers)
     start = time.perf_counter()
     context = multiprocessing.get_context("spawn")
@@ -347,6 +355,7 @@ def execute(
                 command,
                 status_of(run_dir),
                 progress_queue,
+                device=device,
             )
             futures[future] = run
         for future in as_completed(futures):

@@ -185,14 +185,16 @@ def work(
     total: int,
     deadline: float | None,
     command: list[str],
+    device: str = "cpu",
     worker: int = 0,
 ) -> int:
     """One worker: takes trials until the study holds `total` finished or running ones (or
-    the deadline passes); returns how many of its trials failed."""
+    the deadline passes), its runs' torch learners on `device`; returns how many of its
+    trials failed."""
     console = Console()
     suite, spec, study, _ = prepare(path, overrides, results, url)
     study.sampler = make_sampler(spec, (worker, len(study.get_trials(deepcopy=False))))
-    trial_runs = TrialRuns(suite, spec, results / suite.name, command)
+    trial_runs = TrialRuns(suite, spec, results / suite.name, command, device)
     lock = results / "studies" / f"{suite.name}.lock"
     failed = in_a_row = 0
     while in_a_row < FAILURES_IN_A_ROW:
@@ -237,13 +239,14 @@ def run_study(
     n_trials: int | None,
     workers: int,
     command: list[str],
+    device: str = "cpu",
 ) -> tuple[optuna.Study, StudySpec, str, bool]:
     """Runs or resumes a study on `workers` processes: (study, spec, storage name, whether a
     trial failed)."""
     suite, spec, study, storage_name = prepare(path, overrides, results, url)
     total = n_trials or spec.n_trials
     deadline = time.time() + spec.timeout if spec.timeout else None
-    args = (path, overrides, results, url, total, deadline, command)
+    args = (path, overrides, results, url, total, deadline, command, device)
     if workers == 1:
         failed = work(*args) > 0
     else:

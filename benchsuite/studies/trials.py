@@ -43,8 +43,11 @@ def _short(value) -> str:
 class TrialRuns:
     """Runs one trial's configuration through the suite runner and scores it."""
 
-    def __init__(self, suite, spec: StudySpec, results: Path, command: list[str]):
+    def __init__(
+        self, suite, spec: StudySpec, results: Path, command: list[str], device: str = "cpu"
+    ):
         self.suite, self.spec, self.results, self.command = suite, spec, results, command
+        self.device = device
         ((self.algorithm, self.base),) = suite.algorithms.items()
         budget = suite.budget
         self.points_per_run = len(range(0, budget.env_steps, budget.eval_every)) + 1
@@ -78,7 +81,12 @@ class TrialRuns:
                     watch.replay(run_dir)
                 return read_json(run_dir / "summary.json")
             summary = execute_run(
-                run.as_dict(), str(run_dir), self.command, status, on_evaluation=watch
+                run.as_dict(),
+                str(run_dir),
+                self.command,
+                status,
+                on_evaluation=watch,
+                device=self.device,
             )
             if summary["status"] != "claimed":
                 return summary
