@@ -1,5 +1,5 @@
-"""Rewrites the committed reports, and the tables of the README and docs/algorithms.md, from
-the committed runs: `make readme`.
+"""Rewrites the committed reports, and the tables of the README and the docs (DOCUMENTS),
+from the committed runs: `make readme`.
 
 Each committed results folder's report/ is what `benchsuite report FOLDER OPTIONS --out
 FOLDER/report` writes (REPORTS gives the options). Each such table of a DOCUMENTS file sits
@@ -23,9 +23,10 @@ REPORTS = {
     "baselines/metadrive": ["--vs", "pvp"],
     "baselines/pvp-forms": ["--vs", "pvp4real_bc20"],
     "baselines/default-pvp": [],
+    "baselines/imitation-refits": [],
 }
 """Each committed results folder and the options its report/ is written with."""
-DOCUMENTS = ["README.md", "docs/algorithms.md"]
+DOCUMENTS = ["README.md", "docs/algorithms.md", "docs/suites.md"]
 """The files whose tables come from the reports."""
 
 

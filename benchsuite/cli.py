@@ -4,6 +4,7 @@ Exit codes: 0 success; 1 some runs failed; 2 bad input (no traceback unless --de
 """
 
 import argparse
+import dataclasses
 import json
 import sys
 import traceback
@@ -314,6 +315,50 @@ def cmd_train(args: argparse.Namespace) -> int:
         f"{result.env_steps} env steps in {result.wall_s:.0f} s "
         f"({result.env_steps / result.train_s:.0f} env-steps/s of training): "
         + ", ".join(f"{part} {seconds:.1f} s" for part, seconds in result.time_s.items())
+    )
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from benchsuite.evaluation import mean_return, success_rate
+    from benchsuite.saved import evaluate_saved
+
+    run_dir = Path(args.run)
+    episodes, seconds = evaluate_saved(run_dir, args.episodes, args.until_success)
+    summary_file = run_dir / "summary.json"
+    recorded = json.loads(summary_file.read_text()) if summary_file.is_file() else {}
+    report = {
+        "run": str(run_dir),
+        "episodes": len(episodes),
+        "success": success_rate(episodes),
+        "return": mean_return(episodes),
+        "steps": sum(episode.length for episode in episodes),
+        "seconds": seconds,
+        "run_final_success": recorded.get("final_success"),
+        "per_episode": [dataclasses.asdict(episode) for episode in episodes],
+    }
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    table = Table(title=f"{run_dir.name}: its saved policy on {len(episodes)} fixed goals")
+    for column in ("goal", "success", "return", "steps", "steps to success"):
+        table.add_column(column, justify="right")
+    for goal, episode in enumerate(episodes):
+        table.add_row(
+            str(goal),
+            "yes" if episode.success else "no",
+            f"{episode.episode_return:.1f}",
+            str(episode.length),
+            _fmt(episode.steps_to_success),
+        )
+    console.print(table)
+    console.print(
+        f"success {report['success']:.2f} (the run's final evaluation: "
+        f"{_fmt(report['run_final_success'])}), return {report['return']:.1f}, "
+        f"{report['steps']} steps in {seconds:.1f} s",
+        highlight=False,
     )
     return 0
 
@@ -1016,6 +1061,22 @@ def build_parser() -> argparse.ArgumentParser:
     study_run.set_defaults(handler=cmd_study_run)
     study_show.add_argument("--json", action="store_true")
     study_show.set_defaults(handler=cmd_study_show)
+
+    evaluation = commands.add_parser(
+        "evaluate", help="a finished run's saved policy on its fixed evaluation goals again"
+    )
+    evaluation.add_argument("run", help="a run folder, e.g. results/bench/RUN_ID")
+    evaluation.add_argument(
+        "--episodes", type=_positive_int, help="goals to play (default: the run's eval_episodes)"
+    )
+    evaluation.add_argument(
+        "--until-success",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="end each episode at its first success (default: the run's eval_until_success)",
+    )
+    evaluation.add_argument("--json", action="store_true")
+    evaluation.set_defaults(handler=cmd_evaluate)
 
     training = commands.add_parser("train", help="train one algorithm on one task and seed")
     training.add_argument("--task", required=True)

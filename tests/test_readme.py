@@ -33,7 +33,8 @@ def test_every_table_of_the_readme_is_its_reports_table():
     assert readme_tables.refresh(readme) == readme, "run `make readme`"
 
 
-def test_every_report_table_of_the_docs_is_its_reports_table():
-    text = (ROOT / "docs" / "algorithms.md").read_text()
-    assert readme_tables.SOURCE.findall(text), "docs/algorithms.md quotes no report"
+@pytest.mark.parametrize("document", [d for d in readme_tables.DOCUMENTS if d != "README.md"])
+def test_every_report_table_of_the_docs_is_its_reports_table(document):
+    text = (ROOT / document).read_text()
+    assert readme_tables.SOURCE.findall(text), f"{document} quotes no report"
     assert readme_tables.refresh(text) == text, "run `make readme`"

@@ -1,0 +1,66 @@
+"""`benchsuite evaluate RUN_DIR`: a finished run's saved policy plays its fixed goals again
+and gets the run's final evaluation figures."""
+
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from conftest import flat, run_cli
+
+from benchsuite.saved import evaluate_saved
+
+SUITE = """\
+name: e
+seeds: 1
+budget: {env_steps: 200, eval_every: 100, eval_episodes: 3, horizon: 60}
+tasks: [reach-v3]
+humans:
+  careful: {model: simulated}
+algorithms:
+  pvp: {algo: pvp, learning_starts: 50, batch_size: 16}
+  bc: {algo: bc, demo_steps: 100, updates_per_fit: 50}
+  expert: {algo: expert}
+"""
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory) -> list[Path]:
+    folder = tmp_path_factory.mktemp("evaluate")
+    (folder / "e.yaml").write_text(SUITE)
+    done = run_cli("run", str(folder / "e.yaml"), "--results", str(folder), "--workers", "1")
+    assert done.returncode == 0, done.stdout + done.stderr
+    return sorted(path for path in (folder / "e").iterdir() if path.is_dir())
+
+
+def test_a_saved_policy_gets_its_runs_final_evaluation(runs):
+    assert len(runs) == 3
+    for run in runs:
+        evaluated = run_cli("evaluate", str(run), "--json")
+        assert evaluated.returncode == 0, evaluated.stderr
+        report = json.loads(evaluated.stdout)
+        summary = json.loads((run / "summary.json").read_text())
+        last = list(csv.DictReader((run / "curve.csv").open()))[-1]
+        assert report["episodes"] == 3 and report["success"] == summary["final_success"]
+        assert report["return"] == pytest.approx(float(last["return"]), rel=1e-12)
+        assert report["run_final_success"] == summary["final_success"]
+
+
+def test_until_success_plays_fewer_steps_for_the_same_success(runs):
+    (expert,) = [run for run in runs if ".expert." in run.name]
+    full, _ = evaluate_saved(expert, until_success=False)
+    short, _ = evaluate_saved(expert, until_success=True)
+    assert [e.success for e in full] == [e.success for e in short]
+    assert any(e.success for e in full)
+    assert sum(e.length for e in short) < sum(e.length for e in full) == 3 * 60
+
+
+def test_a_folder_without_a_policy_is_bad_input(runs, tmp_path):
+    copy = tmp_path / runs[0].name
+    shutil.copytree(runs[0], copy, ignore=shutil.ignore_patterns("model.*"))
+    done = run_cli("evaluate", str(copy))
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "no saved policy (model.pt or model.zip)" in flat(done.stderr)
+    done = run_cli("evaluate", str(tmp_path))
+    assert done.returncode == 2 and "not a run folder (it has no spec.yaml)" in flat(done.stderr)
