@@ -16,8 +16,8 @@ algorithms:
   # pvp and pvp_2to1 come from base/pvp.yaml: the shipped PVP settings, chosen by
   # suites/pvp-forms.yaml (docs/algorithms.md). The scheduled and adaptive ratios are in
   # ratio-schedules.yaml; the scripted expert (1.00 on every run here: the ceiling) and the
-  # reward-only TD3 in references.yaml. Sirius (about 100 s a run, like HG-DAgger) would
-  # take the bench past an hour on 2 cores; add it with
+  # reward-only TD3 in references.yaml. Sirius (about 100 s a run, with its full refits)
+  # would take the bench past an hour on 2 cores; add it with
   # --set 'algorithms.sirius={algo: sirius, initial_demo_steps: 500}'.
   bc: {algo: bc, demo_steps: 2000}
   hg_dagger: {algo: hg_dagger, initial_demo_steps: 500}

@@ -1,9 +1,11 @@
 name: imitation-refits
 description: >-
-  HG-DAgger's and Sirius's incremental refits (2 gradient steps per human row added since the
-  last fit, the default since 2026-12-17) against their refits before (1,000 steps at every
-  refit, every 500 env steps), in the bench's setting: its three tasks, five seeds, human and
-  budget. Decides whether the incremental form learns worse. 60 runs, about 40 min on 2 cores.
+  HG-DAgger's and Sirius's incremental refits (hg_dagger: 2 gradient steps per human row added
+  since the last fit, its default since 2026-12-17; sirius: 0.5 per new row) against their
+  refits before (1,000 steps at every refit, every 500 env steps; Sirius's default), in the
+  bench's setting: its three tasks, five seeds, human and budget. Decides whether the
+  incremental form learns worse. 60 runs, about 80 min on 2 cores (the full refits cost 2x to
+  3x the incremental ones).
 extends: base/meta-world.yaml
 budget:
   # as the bench's
@@ -13,7 +15,7 @@ humans:
 algorithms:
   hg_dagger: {algo: hg_dagger, initial_demo_steps: 500}
   hg_dagger_full_refits: {algo: hg_dagger, initial_demo_steps: 500, updates_per_new_row: null}
-  sirius: {algo: sirius, initial_demo_steps: 500}
+  sirius: {algo: sirius, initial_demo_steps: 500, updates_per_new_row: 0.5}
   sirius_full_refits: {algo: sirius, initial_demo_steps: 500, updates_per_new_row: null}
 decide:
   comparisons:

@@ -298,7 +298,7 @@ def test_sirius_run_labels_the_pre_intervention_rows(reach):
 
 def test_sirius_refits_take_half_a_step_per_new_row(reach):
     task, spaces = reach
-    config = SiriusConfig(initial_demo_steps=15, refit_every=50, **TINY)
+    config = SiriusConfig(initial_demo_steps=15, refit_every=50, updates_per_new_row=0.5, **TINY)
     algo = Sirius(config, *spaces, seed=0)
     session, fits, updates = _learn_recording_fits(task, algo, 151)
     # Sirius trains on every row, rollouts included: each refit after the first takes

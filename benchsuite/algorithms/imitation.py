@@ -18,8 +18,8 @@ on (state, action) rows; they differ in which rows they gather and how each row 
   start in the same episode) or rollout, and weighted so that each class takes its target share
   of the loss mass: weight = target share / observed share, uniform sampling. Targets (the
   paper's): intervention 0.5, pre-intervention 0.002, demos their natural share, rollouts the rest.
-  It trains on every row, so its refits take `updates_per_new_row` = 0.5 steps per new row:
-  about as many steps a run as hg_dagger's 2 per new human row.
+  It trains on every row; its refits take `updates_per_fit` each by default: incremental
+  refits at 0.5 steps per new row (about as many steps a run as hg_dagger's) learned less.
 """
 
 import math
@@ -72,11 +72,11 @@ class HGDAggerConfig(ImitationConfig):
 class SiriusConfig(HGDAggerConfig):
     algo: Literal["sirius"] = "sirius"
     updates_per_new_row: float | None = Field(
-        0.5,
+        None,
         gt=0.0,
         description="gradient steps per trained row (here: every row) added since the last "
-        "fit, at each refit after the first (None: updates_per_fit at every refit, the form "
-        "before 2026-12-17)",
+        "fit, at each refit after the first (None: updates_per_fit at every refit; 0.5 "
+        "learned less in suites/imitation-refits.yaml)",
     )
     intervention_share: float = Field(0.5, gt=0.0, lt=1.0)
     pre_intervention_share: float = Field(0.002, ge=0.0, lt=1.0)
