@@ -23,7 +23,7 @@ REPORTS = {
     "baselines/metadrive": ["--vs", "pvp"],
     "baselines/pvp-forms": ["--vs", "pvp4real_bc20"],
     "baselines/default-pvp": [],
-    "baselines/imitation-refits": ["--vs", "hg_dagger_full_refits"],
+    "baselines/imitation-refits": [],
 }
 """Each committed results folder and the options its report/ is written with."""
 DOCUMENTS = ["README.md", "docs/algorithms.md", "docs/suites.md"]

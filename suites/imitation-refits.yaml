@@ -4,8 +4,8 @@ description: >-
   since the last fit, its default since 2026-12-17; sirius: 0.5 per new row) against their
   refits before (1,000 steps at every refit, every 500 env steps; Sirius's default), in the
   bench's setting: its three tasks, five seeds, human and budget. Decides whether the
-  incremental form learns worse. 60 runs, about 80 min on 2 cores (the full refits cost 2x to
-  3x the incremental ones).
+  incremental form learns worse (hg_dagger: not worse, +0.10 unresolved; sirius: worse). 60
+  runs, about 90 min on 2 cores (the full refits cost 2x to 3x the incremental ones).
 extends: base/meta-world.yaml
 budget:
   # as the bench's
