@@ -6,17 +6,22 @@ Exit codes: 0 success; 1 some runs failed; 2 bad input (no traceback unless --de
 import argparse
 import dataclasses
 import json
+import multiprocessing
+import signal
 import sys
 import traceback
+import types
+import typing
+from pathlib import Path
 
 from rich.console import Console
 from rich.table import Table
 
 from benchsuite.devices import DEVICES, resolve_device
-from benchsuite.errors import BadInput
+from benchsuite.errors import BadInput, UnknownName
 from benchsuite.humans import make_human
-from benchsuite.humans.inspect import AGENTS
-from benchsuite.humans.simulated import task_rule
+from benchsuite.humans.simulated import SimulatedHumanConfig, task_rule
+from benchsuite.inspection import AGENTS
 from benchsuite.registry import ALGORITHMS, HUMANS, TASKS
 
 console = Console()
@@ -24,20 +29,25 @@ errors = Console(stderr=True, soft_wrap=True)  # messages stay one line per prob
 
 
 def _summary(obj) -> str:
-    describe = getattr(obj, "describe", None)
-    if callable(describe) and not isinstance(obj, type):
-        return describe()
-    doc = (obj.__doc__ or "").strip()
-    return doc.splitlines()[0] if doc else ""
+    """A task's own description, or the first paragraph of a class's docstring, whole."""
+    if not isinstance(obj, type) and callable(getattr(obj, "describe", None)):
+        return obj.describe()
+    paragraph = (obj.__doc__ or "").strip().split("\n\n")[0]
+    return " ".join(paragraph.split())
+
+
+REGISTRIES = (ALGORITHMS, HUMANS, TASKS)
 
 
 def cmd_list(args: argparse.Namespace) -> int:
+    if args.name:
+        return _show_entry(args.name, args.json)
     listing = {
         registry.kind + "s": [
             {"name": name, "origin": registry.origin(name), "summary": _summary(registry.get(name))}
             for name in registry.names()
         ]
-        for registry in (ALGORITHMS, HUMANS, TASKS)
+        for registry in REGISTRIES
     }
     if args.json:
         print(json.dumps(listing, indent=2))
@@ -49,7 +59,91 @@ def cmd_list(args: argparse.Namespace) -> int:
         for entry in entries:
             table.add_row(entry["name"], entry["origin"], entry["summary"])
         console.print(table)
+    console.print("One entry's config keys: benchsuite list NAME", highlight=False)
     return 0
+
+
+def _show_entry(name: str, as_json: bool) -> int:
+    """Every registered entry called `name`: its summary and its config keys (types, defaults,
+    what they mean), or a task's properties."""
+    found = [registry for registry in REGISTRIES if name in registry]
+    if not found:
+        raise UnknownName("name", name, [n for registry in REGISTRIES for n in registry.names()])
+    entries = []
+    for registry in found:
+        obj = registry.get(name)
+        entry = {"kind": registry.kind, "name": name, "origin": registry.origin(name)}
+        entry["summary"] = _summary(obj)
+        if hasattr(obj, "Config"):
+            entry["fields"] = config_fields(obj.Config)
+        else:
+            entry["properties"] = task_properties(obj)
+        entries.append(entry)
+    if as_json:
+        print(json.dumps(entries, indent=2, default=str))
+        return 0
+    for entry in entries:
+        console.print(
+            f"[bold]{entry['name']}[/] ({entry['kind']}, from {entry['origin']}): "
+            f"{entry['summary']}"
+        )
+        if "fields" in entry:
+            table = Table("key", "type", "default", "meaning", title_justify="left")
+            for field in entry["fields"]:
+                table.add_row(field["key"], field["type"], _fmt_default(field), field["doc"])
+        else:
+            table = Table("property", "value")
+            for key, value in entry["properties"].items():
+                table.add_row(key, str(value))
+        console.print(table)
+    return 0
+
+
+def config_fields(model) -> list[dict]:
+    """A pydantic config model's keys: name, type, default (None: required) and description."""
+    fields = []
+    for key, field in model.model_fields.items():
+        if field.is_required():
+            default, required = None, True
+        else:
+            default, required = field.get_default(call_default_factory=True), False
+        if hasattr(default, "model_dump"):
+            default = default.model_dump()
+        fields.append(
+            {
+                "key": key,
+                "type": _type_name(field.annotation),
+                "default": default,
+                "required": required,
+                "doc": field.description or "",
+            }
+        )
+    return fields
+
+
+def _type_name(annotation) -> str:
+    if isinstance(annotation, type) and not typing.get_args(annotation):
+        return annotation.__name__
+    return str(annotation).replace("typing.", "").replace("benchsuite.", "")
+
+
+def _fmt_default(field: dict) -> str:
+    return "(required)" if field["required"] else json.dumps(field["default"], default=str)
+
+
+def task_properties(task) -> dict:
+    properties = {
+        "family": task.family,
+        "horizon": task.default_horizon,
+        "intention rules": ", ".join(task.rules),
+        "default rule": task.default_rule,
+        "has a cost signal": task.has_cost,
+    }
+    properties.update(getattr(task, "config", {}))
+    reason = task.unavailable()
+    if reason:
+        properties["unavailable"] = reason
+    return properties
 
 
 def _installed_tasks() -> list:
@@ -93,29 +187,11 @@ def cmd_experts(args: argparse.Namespace) -> int:
     return 0
 
 
-HUMAN_FLAGS = {
-    "epsilon": float,
-    "kappa": float,
-    "false_alarm": float,
-    "rule": str,
-    "threshold": float,
-    "mistake": str,
-    "mistake_scale": float,
-    "takeover_steps": int,
-    "release": str,
-    "release_compliant_steps": int,
-    "delay": int,
-}
-
-
 def cmd_human_inspect(args: argparse.Namespace) -> int:
-    from benchsuite.humans.inspect import inspect_human
+    from benchsuite.inspection import inspect_human
 
     task = TASKS.get(args.task)
-    spec = {"model": "simulated"}
-    spec.update(
-        {name: getattr(args, name) for name in HUMAN_FLAGS if getattr(args, name) is not None}
-    )
+    spec = _human_spec(args)
     with console.status(f"running the human over a {args.agent} agent on {task.name}"):
         report = inspect_human(
             task,
@@ -147,7 +223,7 @@ def cmd_human_inspect(args: argparse.Namespace) -> int:
 
 
 def cmd_human_calibrate(args: argparse.Namespace) -> int:
-    from benchsuite.humans.inspect import calibrate
+    from benchsuite.inspection import calibrate
 
     spec = _human_spec(args)
     if args.tasks:
@@ -203,10 +279,9 @@ def cmd_human_calibrate(args: argparse.Namespace) -> int:
 
 
 def _human_spec(args: argparse.Namespace) -> dict:
+    """The simulated human of the command's human flags (those given; the rest default)."""
     spec = {"model": "simulated"}
-    spec.update(
-        {name: getattr(args, name) for name in HUMAN_FLAGS if getattr(args, name) is not None}
-    )
+    spec.update({key: getattr(args, key) for key in HUMAN_KEYS if getattr(args, key) is not None})
     return spec
 
 
@@ -258,7 +333,8 @@ def _mapping(text: str, flag: str) -> dict:
 
 def cmd_train(args: argparse.Namespace) -> int:
     from benchsuite.algorithms import validate_algorithm
-    from benchsuite.training import Budget, train
+    from benchsuite.budget import Budget
+    from benchsuite.training import train
 
     task = TASKS.get(args.task)
     algorithm = _mapping(args.algorithm, "--algorithm")
@@ -320,13 +396,11 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from benchsuite.evaluation import mean_return, success_rate
     from benchsuite.saved import evaluate_saved
 
     run_dir = Path(args.run)
-    episodes, seconds = evaluate_saved(run_dir, args.episodes, args.until_success)
+    episodes, seconds = evaluate_saved(run_dir, args.episodes, args.until_success, args.goals)
     summary_file = run_dir / "summary.json"
     recorded = json.loads(summary_file.read_text()) if summary_file.is_file() else {}
     report = {
@@ -336,13 +410,15 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         "return": mean_return(episodes),
         "steps": sum(episode.length for episode in episodes),
         "seconds": seconds,
+        "goals": args.goals,
         "run_final_success": recorded.get("final_success"),
         "per_episode": [dataclasses.asdict(episode) for episode in episodes],
     }
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
-    table = Table(title=f"{run_dir.name}: its saved policy on {len(episodes)} fixed goals")
+    where = "fixed goals" if args.goals == "fixed" else "first training goals"
+    table = Table(title=f"{run_dir.name}: its saved policy on {len(episodes)} {where}")
     for column in ("goal", "success", "return", "steps", "steps to success"):
         table.add_column(column, justify="right")
     for goal, episode in enumerate(episodes):
@@ -355,7 +431,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         )
     console.print(table)
     console.print(
-        f"success {report['success']:.2f} (the run's final evaluation: "
+        f"success {report['success']:.2f} (the run's final evaluation, on its fixed goals: "
         f"{_fmt(report['run_final_success'])}), return {report['return']:.1f}, "
         f"{report['steps']} steps in {seconds:.1f} s",
         highlight=False,
@@ -403,13 +479,20 @@ def cmd_run(args: argparse.Namespace) -> int:
     suite = load_suite(args.suite, args.set)
     with use_root(datasets_root(args.results)):  # for this command and its workers
         if suite.decide is None or args.dry_run:
-            return _run_suite(args, suite)
-        return _run_rounds(args, suite)
+            code = _run_suite(args, suite)
+        else:
+            code = _run_rounds(args, suite)
+    if not args.dry_run:
+        folder = Path(args.results) / suite.name
+        console.print(
+            f"next: benchsuite report {folder}   (its leaderboard, comparisons and plots)",
+            highlight=False,
+        )
+    return code
 
 
 def _run_rounds(args: argparse.Namespace, suite) -> int:
     """A suite that decides comparisons: its rounds of seeds, the verdicts after each."""
-    from pathlib import Path
 
     from benchsuite.report.comparisons import correction
     from benchsuite.report.document import comparison_cells, describe_correction
@@ -439,22 +522,22 @@ def _run_rounds(args: argparse.Namespace, suite) -> int:
 
 
 def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> int:
-    import multiprocessing
     import os
-    from pathlib import Path
 
+    from benchsuite.plan import plan
     from benchsuite.report.document import describe_execution
     from benchsuite.report.runs import conflicts_with_folder
     from benchsuite.runner.display import RunDisplay
     from benchsuite.runner.execute import (
+        RunOptions,
         execute,
         execute_on_ray,
         log_execution,
         status_of,
         to_execute,
     )
-    from benchsuite.runner.plan import plan
 
+    options = RunOptions(args.device, args.tensorboard)
     results = Path(args.results).resolve() / suite.name
     workers = args.workers or os.cpu_count() or 1
     if args.dry_run and _datasets_missing(suite):
@@ -503,7 +586,13 @@ def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> in
     if args.executor == "ray":
         with RunDisplay(console, chosen, updates=None) as display:
             outcome = execute_on_ray(
-                chosen, results, sys.argv, args.address, workers, on_finish=display.finished
+                chosen,
+                results,
+                sys.argv,
+                args.address,
+                workers,
+                on_finish=display.finished,
+                options=options,
             )
     else:
         with multiprocessing.get_context("spawn").Manager() as manager:
@@ -516,7 +605,7 @@ def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> in
                     sys.argv,
                     on_finish=display.finished,
                     progress_queue=updates,
-                    device=args.device,
+                    options=options,
                 )
     execution = log_execution(results, outcome, args.executor, sys.argv)
     console.print(
@@ -533,8 +622,8 @@ def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> in
 def _datasets_missing(suite) -> bool:
     """Prints the datasets a dry run would collect first; True if there are any (the runs'
     ids depend on the datasets' content, so the plan cannot be shown before)."""
-    from benchsuite.datasets.collect import missing
     from benchsuite.datasets.store import dataset_id, datasets_root
+    from benchsuite.runner.collect import missing
 
     absent = missing(suite, datasets_root())
     if absent:
@@ -549,8 +638,8 @@ def _datasets_missing(suite) -> bool:
 def _ensure_datasets(suite, workers: int) -> bool:
     """Collects the datasets the suite's recorded humans need and lack (in the datasets
     folder in use); False if one failed."""
-    from benchsuite.datasets.collect import collect_missing, missing
     from benchsuite.datasets.store import datasets_root
+    from benchsuite.runner.collect import collect_missing, missing
 
     root = datasets_root()
     absent = missing(suite, root)
@@ -572,12 +661,12 @@ def _ensure_datasets(suite, workers: int) -> bool:
 def cmd_collect(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
-    from benchsuite.datasets.collect import collect
+    from benchsuite.budget import Budget
     from benchsuite.datasets.quality import quality
     from benchsuite.datasets.recipe import DatasetRecipe
     from benchsuite.datasets.store import datasets_root
     from benchsuite.errors import from_validation_error
-    from benchsuite.training import Budget
+    from benchsuite.runner.collect import collect
 
     task = TASKS.get(args.task)
     recipe = {
@@ -669,15 +758,14 @@ def cmd_dataset_list(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from pathlib import Path
 
+    from benchsuite.files import write_json, write_text
     from benchsuite.report.comparisons import design
     from benchsuite.report.document import build_report, default_out, to_markdown
     from benchsuite.report.leaderboard import leaderboard
     from benchsuite.report.runs import choose_runs, load_runs
     from benchsuite.runner.execute import read_executions
     from benchsuite.runner.rounds import read_rounds
-    from benchsuite.runner.store import write_json, write_text
 
     if args.suite and args.latest:
         raise BadInput("--suite and --latest choose the runs two ways: give one of them")
@@ -732,10 +820,9 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_perf(args: argparse.Namespace) -> int:
-    from pathlib import Path
 
+    from benchsuite.files import write_json
     from benchsuite.perf import compare
-    from benchsuite.runner.store import write_json
 
     task = TASKS.get(args.task)
     result = compare(task, args.warmup, args.steps, args.rounds, args.seed, progress=console.log)
@@ -786,8 +873,7 @@ def cmd_study_run(args: argparse.Namespace) -> int:
 
 
 def _run_study(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
+    from benchsuite.runner.execute import RunOptions
     from benchsuite.studies.driver import run_study
     from benchsuite.studies.output import trials_table, write_plots
 
@@ -802,7 +888,7 @@ def _run_study(args: argparse.Namespace) -> int:
         args.n_trials,
         args.workers,
         sys.argv,
-        args.device,
+        RunOptions(args.device, args.tensorboard),
     )
     console.print(trials_table(study, spec))
     _print_study_state(study, storage)
@@ -818,20 +904,21 @@ def _run_study(args: argparse.Namespace) -> int:
 
 
 def cmd_study_show(args: argparse.Namespace) -> int:
-    from pathlib import Path
 
     from benchsuite.studies.config import load_study
     from benchsuite.studies.driver import load_existing, storage_for
     from benchsuite.studies.output import study_state, trials_table
 
     suite, spec = load_study(args.study, args.set)
-    storage, name = storage_for(suite.name, Path(args.results).resolve(), args.storage)
+    results = Path(args.results).resolve()
+    storage, name = storage_for(suite.name, results, args.storage, create=False)
     study = load_existing(suite.name, storage)
     if args.json:
         print(json.dumps(study_state(study, name), indent=2))
         return 0
     console.print(trials_table(study, spec))
     _print_study_state(study, name)
+    console.print(f"storage: {name}", highlight=False)
     return 0
 
 
@@ -860,16 +947,6 @@ def _print_study_state(study, storage: str) -> None:
         )
 
 
-def _device_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--device",
-        choices=DEVICES,
-        default="cpu",
-        help="where the torch learners compute (default: cpu; auto: CUDA where torch sees a "
-        "GPU, else the CPU); recorded in each run's repro.json, not part of its id",
-    )
-
-
 def _positive_int(text: str) -> int:
     value = int(text)
     if value < 1:
@@ -887,127 +964,175 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="benchsuite", description=__doc__.splitlines()[0])
-    parser.add_argument("--debug", action="store_true", help="show tracebacks")
-    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+DESCRIPTION = """\
+benchsuite: which way of learning from a human who steps in (PVP, PVP with reweighted
+human:agent data, behaviour cloning, HG-DAgger, Sirius) gives the best policy, for how much
+human effort and how safely, with simulated humans of known error and miss rates, on
+Meta-World and MetaDrive tasks.
 
-    listing = commands.add_parser("list", help="registered algorithms, humans and tasks")
-    listing.add_argument("--json", action="store_true")
-    listing.set_defaults(handler=cmd_list)
+A first look (about a minute):   benchsuite run suites/smoke.yaml
+                                 benchsuite report results/smoke
+What can be combined:            benchsuite list, benchsuite list NAME
+Help on a command:               benchsuite COMMAND --help"""
 
-    experts = commands.add_parser("experts", help="measure each task's scripted expert")
-    experts.add_argument("--tasks", nargs="+", metavar="TASK", help="default: all tasks")
-    experts.add_argument("--episodes", type=_positive_int, default=10)
-    experts.add_argument("--horizon", type=_positive_int, default=None)
-    experts.add_argument("--json", action="store_true")
-    experts.set_defaults(handler=cmd_experts)
+EPILOG = "Exit codes: 0 done; 1 some runs failed; 2 bad input; 130 interrupted."
 
-    human = commands.add_parser("human", help="simulated humans").add_subparsers(
-        dest="human_command", required=True, metavar="COMMAND"
+HUMAN_KEYS = [key for key in SimulatedHumanConfig.model_fields if key != "model"]
+
+
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Every flag's help ends with its default, where it has one to show."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if "default" in text or default in (None, False, [], argparse.SUPPRESS):
+            return text
+        if not action.option_strings:
+            return text
+        return f"{text} (default: {default})"
+
+
+def _command(commands, name: str, text: str) -> argparse.ArgumentParser:
+    return commands.add_parser(name, help=text, description=text, formatter_class=_HelpFormatter)
+
+
+def _group(commands, name: str, text: str, dest: str):
+    return _command(commands, name, text).add_subparsers(
+        dest=dest, required=True, metavar="COMMAND"
     )
-    inspect = human.add_parser("inspect", help="a human over a stand-in agent: its figures")
-    inspect.add_argument("--task", required=True)
-    _add_human_flags(inspect)
 
-    inspect.add_argument("--agent", choices=AGENTS, default="random")
-    inspect.add_argument(
-        "--agent-scale",
-        type=float,
-        default=None,
-        help="noise std of noisy-expert (0.1), action scale of slow-expert (0.5)",
-    )
-    inspect.add_argument("--steps", type=_positive_int, default=2000)
-    inspect.add_argument("--seed", type=int, default=0)
-    inspect.add_argument("--horizon", type=_positive_int, default=None)
-    inspect.add_argument("--gamma", type=float, default=0.99)
-    inspect.add_argument("--json", action="store_true")
-    inspect.set_defaults(handler=cmd_human_inspect)
 
-    calibrate = human.add_parser(
-        "calibrate", help="intervention rates over random, expert, noisy and slow agents, per task"
-    )
-    calibrate.add_argument("--tasks", nargs="+", metavar="TASK", help="default: all tasks")
-    _add_human_flags(calibrate)
-    calibrate.add_argument("--steps", type=_positive_int, default=1000)
-    calibrate.add_argument("--seed", type=int, default=0)
-    calibrate.add_argument("--format", choices=("table", "markdown", "json"), default="table")
-    calibrate.set_defaults(handler=cmd_human_calibrate)
+def _json_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
 
-    validate = commands.add_parser("validate", help="check a suite file; exit 2 if invalid")
-    validate.add_argument("file")
-    validate.add_argument(
+
+def _set_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
         "--set",
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a value, e.g. budget.env_steps=2000",
+        help="override a value of the file, e.g. budget.env_steps=2000 (repeatable)",
     )
-    validate.set_defaults(handler=cmd_validate)
 
-    run = commands.add_parser("run", help="run a suite (resumable); results in RESULTS/NAME")
-    run.add_argument("suite")
+
+def _results_flag(parser: argparse.ArgumentParser, text: str = "the results folder") -> None:
+    parser.add_argument("--results", default="results", metavar="DIR", help=text)
+
+
+def _seed_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seed", type=int, default=0, help="the random seed")
+
+
+def _horizon_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--horizon", type=_positive_int, help="steps per episode (default: the task's)"
+    )
+
+
+def _budget_flags(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--env-steps", type=_positive_int, default=10_000, help="training steps in the env"
+    )
+    parser.add_argument(
+        "--eval-every", type=_positive_int, default=2_000, help="env steps between evaluations"
+    )
+    parser.add_argument(
+        "--eval-episodes",
+        type=_positive_int,
+        default=10,
+        help="episodes per evaluation, one per fixed goal",
+    )
+    _horizon_flag(parser)
+
+
+def _device_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--device",
+        choices=DEVICES,
+        default="cpu",
+        help="where the torch learners compute (default: cpu; auto: CUDA where torch sees a "
+        "GPU, else the CPU); recorded in each run's repro.json, not part of its id",
+    )
+
+
+def _tensorboard_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--tensorboard",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="write each run's curve and training log as TensorBoard events to "
+        "RUN_DIR/tensorboard/ (tensorboard --logdir RESULTS)",
+    )
+
+
+def _human_flags(parser: argparse.ArgumentParser) -> None:
+    """One flag per key of the simulated human's config, with its meaning and default."""
+    for key in HUMAN_KEYS:
+        field = SimulatedHumanConfig.model_fields[key]
+        flag = "--" + key.replace("_", "-")
+        kind = field.annotation
+        if isinstance(kind, types.UnionType) or typing.get_origin(kind) is typing.Union:
+            kind = next(k for k in typing.get_args(kind) if k is not type(None))  # X | None
+        if typing.get_origin(kind) is typing.Literal:
+            options = {"choices": typing.get_args(kind)}
+        elif kind in (int, float):
+            options = {"type": kind}
+        else:  # a nested config, given as a YAML mapping
+            options = {"type": _mapping_argument, "metavar": "MAPPING"}
+        default = field.get_default(call_default_factory=True)
+        shown = "" if default is None else f" (default: {default})"  # None: told by the text
+        parser.add_argument(flag, **options, help=f"{field.description}{shown}")
+
+
+def _mapping_argument(text: str) -> dict:
+    try:
+        return _mapping(text, "the value")
+    except BadInput as error:  # argparse names the flag and exits 2
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="benchsuite",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=_HelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"benchsuite {_version()}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of bad input")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    listing = _command(commands, "list", "registered algorithms, humans and tasks")
+    listing.add_argument(
+        "name", nargs="?", help="one entry: its config keys, types, defaults and meanings"
+    )
+    _json_flag(listing)
+    listing.set_defaults(handler=cmd_list)
+
+    run = _command(commands, "run", "run a suite (resumable); results in RESULTS/NAME")
+    run.add_argument("suite", help="a suite file, e.g. suites/smoke.yaml")
     run.add_argument(
         "--workers",
         type=_positive_int,
-        default=None,
-        help="local worker processes (default: the number of cores)",
+        help="local worker processes, or Ray CPUs (default: the number of cores)",
     )
-    run.add_argument("--executor", choices=("local", "ray"), default="local")
+    run.add_argument(
+        "--executor", choices=("local", "ray"), default="local", help="where the runs execute"
+    )
     run.add_argument("--address", help="an existing Ray cluster (with --executor ray)")
-    run.add_argument("--results", default="results")
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    _results_flag(run, "the results folder; the suite's runs go to RESULTS/NAME")
+    _set_flag(run)
     run.add_argument("--dry-run", action="store_true", help="print the plan, run nothing")
     run.add_argument("--force", action="store_true", help="redo every run")
     run.add_argument("--retry-failed", action="store_true", help="redo the failed runs")
-    _device_argument(run)
+    _device_flag(run)
+    _tensorboard_flag(run)
     run.set_defaults(handler=cmd_run)
 
-    collect = commands.add_parser(
-        "collect", help="record a dataset of human interventions (Minari) from one training run"
-    )
-    collect.add_argument("--task", required=True)
-    collect.add_argument("--name", required=True, help="the dataset's name, NAME-vN (pvp-v0)")
-    collect.add_argument("--algorithm", default="{algo: pvp}", help="default: '{algo: pvp}'")
-    collect.add_argument("--human", help="a simulated human, e.g. '{epsilon: 0.05, kappa: 0.1}'")
-    collect.add_argument("--env-steps", type=_positive_int, default=10_000)
-    collect.add_argument("--eval-every", type=_positive_int, default=2_000)
-    collect.add_argument("--eval-episodes", type=_positive_int, default=10)
-    collect.add_argument("--horizon", type=_positive_int, default=None)
-    collect.add_argument(
-        "--end-on-success",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="training episodes end at their first success (default: on)",
-    )
-    collect.add_argument("--seed", type=int, default=0)
-    collect.add_argument("--results", default="results", help="datasets go to RESULTS/datasets")
-    collect.add_argument("--force", action="store_true", help="replace an existing dataset")
-    collect.set_defaults(handler=cmd_collect)
-
-    dataset = commands.add_parser("dataset", help="datasets of human interventions").add_subparsers(
-        dest="dataset_command", required=True, metavar="COMMAND"
-    )
-    dataset_inspect = dataset.add_parser("inspect", help="a dataset's data-quality figures")
-    dataset_inspect.add_argument("dataset", help="TASK/NAME-vN, e.g. reach-v3/pvp-v0")
-    dataset_inspect.add_argument(
-        "--tolerance", type=_positive_float, default=0.1, help="expert agreement: L-inf distance"
-    )
-    dataset_inspect.add_argument(
-        "--radius",
-        type=_positive_float,
-        default=0.05,
-        help="goal coverage: distance to a played goal",
-    )
-    dataset_list = dataset.add_parser("list", help="the datasets in RESULTS/datasets")
-    for sub in (dataset_inspect, dataset_list):
-        sub.add_argument("--results", default="results")
-        sub.add_argument("--json", action="store_true")
-    dataset_inspect.set_defaults(handler=cmd_dataset_inspect)
-    dataset_list.set_defaults(handler=cmd_dataset_list)
-
-    report = commands.add_parser(
-        "report", help="the leaderboard, comparisons and plots of a results folder"
+    report = _command(
+        commands, "report", "the leaderboard, comparisons and plots of a results folder"
     )
     report.add_argument("results", help="a suite's results folder, e.g. results/smoke")
     report.add_argument(
@@ -1028,42 +1153,25 @@ def build_parser() -> argparse.ArgumentParser:
         help="a baseline results folder: its intervals beside the new ones",
     )
     report.add_argument(
-        "--out", metavar="OUT", help="where report.md, report.json and plots go (RESULTS/report)"
+        "--out",
+        metavar="OUT",
+        help="where report.md, report.json and plots go (default: RESULTS/report)",
     )
     report.add_argument("--no-plots", action="store_true", help="write no plots")
     report.add_argument("--suite", metavar="FILE", help="report exactly the runs FILE plans now")
-    report.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    _set_flag(report)
     report.add_argument(
         "--latest", action="store_true", help="the newest config of each label, the rest dropped"
     )
     report.set_defaults(handler=cmd_report)
 
-    study = commands.add_parser("study", help="Optuna studies").add_subparsers(
-        dest="study_command", required=True, metavar="COMMAND"
-    )
-    study_run = study.add_parser("run", help="run or resume a study (STUDY.yaml)")
-    study_show = study.add_parser("show", help="the state of a study; runs nothing")
-    for sub in (study_run, study_show):
-        sub.add_argument("study")
-        sub.add_argument(
-            "--storage", help="an SQLAlchemy URL or journal:PATH (default: RESULTS/studies/NAME.db)"
-        )
-        sub.add_argument("--results", default="results")
-        sub.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    study_run.add_argument(
-        "--n-trials",
-        type=_positive_int,
-        default=None,
-        help="run until the study holds N finished trials in all (default: the file's n_trials)",
-    )
-    study_run.add_argument("--workers", type=_positive_int, default=1, help="worker processes")
-    _device_argument(study_run)
-    study_run.set_defaults(handler=cmd_study_run)
-    study_show.add_argument("--json", action="store_true")
-    study_show.set_defaults(handler=cmd_study_show)
+    validate = _command(commands, "validate", "check a suite file; exit 2 if invalid")
+    validate.add_argument("file", help="a suite file")
+    _set_flag(validate)
+    validate.set_defaults(handler=cmd_validate)
 
-    evaluation = commands.add_parser(
-        "evaluate", help="a finished run's saved policy on its fixed evaluation goals again"
+    evaluation = _command(
+        commands, "evaluate", "a finished run's saved policy on its fixed evaluation goals again"
     )
     evaluation.add_argument("run", help="a run folder, e.g. results/bench/RUN_ID")
     evaluation.add_argument(
@@ -1072,51 +1180,177 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument(
         "--until-success",
         action=argparse.BooleanOptionalAction,
-        default=None,
         help="end each episode at its first success (default: the run's eval_until_success)",
     )
-    evaluation.add_argument("--json", action="store_true")
+    evaluation.add_argument(
+        "--goals",
+        choices=("fixed", "train"),
+        default="fixed",
+        help="fixed: the held-out evaluation goals every run of the task plays (the run's "
+        "final success); train: the first goals of the run's training env, its own seed",
+    )
+    _json_flag(evaluation)
     evaluation.set_defaults(handler=cmd_evaluate)
 
-    training = commands.add_parser("train", help="train one algorithm on one task and seed")
-    training.add_argument("--task", required=True)
+    training = _command(commands, "train", "train one algorithm on one task and seed")
+    training.add_argument("--task", required=True, help="a task name (benchsuite list)")
     training.add_argument("--algorithm", required=True, help="a mapping, e.g. '{algo: pvp}'")
-    training.add_argument("--human", help="a mapping, e.g. '{epsilon: 0.05, kappa: 0.1}'")
-    training.add_argument("--env-steps", type=_positive_int, default=10_000)
-    training.add_argument("--eval-every", type=_positive_int, default=2_000)
-    training.add_argument("--eval-episodes", type=_positive_int, default=10)
-    training.add_argument("--horizon", type=_positive_int, default=None)
+    training.add_argument(
+        "--human", help="a mapping, e.g. '{epsilon: 0.05, kappa: 0.1}' (default: a perfect one)"
+    )
+    _budget_flags(training)
     training.add_argument(
         "--end-on-success",
         action=argparse.BooleanOptionalAction,
-        default=None,
         help="training episodes end at their first success (default: on for the algorithms "
         "that learn from a human, off for td3)",
     )
-    training.add_argument("--seed", type=int, default=0)
-    training.add_argument("--save", help="write the final policy to this path")
-    _device_argument(training)
-    training.add_argument("--json", action="store_true")
+    _seed_flag(training)
+    training.add_argument("--save", metavar="PATH", help="write the final policy to this path")
+    _device_flag(training)
+    _json_flag(training)
     training.set_defaults(handler=cmd_train)
 
-    perf = commands.add_parser("perf", help="training speed of PVP-TD3 against stock SB3 TD3")
-    perf.add_argument("--task", default="reach-v3")
-    perf.add_argument("--warmup", type=_positive_int, default=1000)
-    perf.add_argument("--steps", type=_positive_int, default=3000)
-    perf.add_argument("--rounds", type=_positive_int, default=2)
-    perf.add_argument("--seed", type=int, default=0)
-    perf.add_argument("--out", default="results/perf.json")
+    study = _group(commands, "study", "Optuna studies of a suite's settings", "study_command")
+    study_run = _command(study, "run", "run or resume a study (STUDY.yaml)")
+    study_show = _command(study, "show", "the state of a study; runs and creates nothing")
+    for sub in (study_run, study_show):
+        sub.add_argument("study", help="a study file, e.g. suites/ratio-study.yaml")
+        sub.add_argument(
+            "--storage", help="an SQLAlchemy URL or journal:PATH (default: RESULTS/studies/NAME.db)"
+        )
+        _results_flag(sub, "the results folder of the trials' runs")
+        _set_flag(sub)
+    study_run.add_argument(
+        "--n-trials",
+        type=_positive_int,
+        help="run until the study holds N finished trials in all (default: the file's n_trials)",
+    )
+    study_run.add_argument("--workers", type=_positive_int, default=1, help="worker processes")
+    _device_flag(study_run)
+    _tensorboard_flag(study_run)
+    study_run.set_defaults(handler=cmd_study_run)
+    _json_flag(study_show)
+    study_show.set_defaults(handler=cmd_study_show)
+
+    human = _group(commands, "human", "simulated humans, measured", "human_command")
+    inspect = _command(human, "inspect", "a human over a stand-in agent: its figures")
+    inspect.add_argument("--task", required=True, help="a task name (benchsuite list)")
+    _human_flags(inspect)
+    inspect.add_argument(
+        "--agent", choices=AGENTS, default="random", help="the stand-in agent that proposes"
+    )
+    inspect.add_argument(
+        "--agent-scale",
+        type=float,
+        help="noise std of noisy-expert (default 0.1), action scale of slow-expert (default 0.5)",
+    )
+    inspect.add_argument("--steps", type=_positive_int, default=2000, help="env steps to play")
+    _seed_flag(inspect)
+    _horizon_flag(inspect)
+    inspect.add_argument(
+        "--gamma", type=float, default=0.99, help="the discount of the bound's 1 / (1 - gamma)"
+    )
+    _json_flag(inspect)
+    inspect.set_defaults(handler=cmd_human_inspect)
+
+    calibrate = _command(
+        human,
+        "calibrate",
+        "intervention rates over random, expert, noisy and slow agents, per task",
+    )
+    calibrate.add_argument("--tasks", nargs="+", metavar="TASK", help="default: all tasks")
+    _human_flags(calibrate)
+    calibrate.add_argument(
+        "--steps", type=_positive_int, default=1000, help="env steps per task and agent"
+    )
+    _seed_flag(calibrate)
+    calibrate.add_argument(
+        "--format", choices=("table", "markdown", "json"), default="table", help="what is printed"
+    )
+    calibrate.set_defaults(handler=cmd_human_calibrate)
+
+    collect = _command(
+        commands,
+        "collect",
+        "record a dataset of human interventions (Minari) from one training run",
+    )
+    collect.add_argument("--task", required=True, help="a task name (benchsuite list)")
+    collect.add_argument("--name", required=True, help="the dataset's name, NAME-vN (pvp-v0)")
+    collect.add_argument(
+        "--algorithm", default="{algo: pvp}", help="the learner in control between takeovers"
+    )
+    collect.add_argument(
+        "--human",
+        help="a simulated human, e.g. '{epsilon: 0.05, kappa: 0.1}' (default: a perfect one)",
+    )
+    _budget_flags(collect)
+    collect.add_argument(
+        "--end-on-success",
+        action=argparse.BooleanOptionalAction,
+        help="training episodes end at their first success (default: on)",
+    )
+    _seed_flag(collect)
+    _results_flag(collect, "datasets go to RESULTS/datasets")
+    collect.add_argument("--force", action="store_true", help="replace an existing dataset")
+    collect.set_defaults(handler=cmd_collect)
+
+    dataset = _group(commands, "dataset", "datasets of human interventions", "dataset_command")
+    dataset_inspect = _command(dataset, "inspect", "a dataset's data-quality figures")
+    dataset_inspect.add_argument("dataset", help="TASK/NAME-vN, e.g. reach-v3/pvp-v0")
+    dataset_inspect.add_argument(
+        "--tolerance", type=_positive_float, default=0.1, help="expert agreement: L-inf distance"
+    )
+    dataset_inspect.add_argument(
+        "--radius",
+        type=_positive_float,
+        default=0.05,
+        help="goal coverage: distance to a played goal",
+    )
+    dataset_list = _command(dataset, "list", "the datasets in RESULTS/datasets")
+    for sub in (dataset_inspect, dataset_list):
+        _results_flag(sub, "the results folder whose datasets/ holds them")
+        _json_flag(sub)
+    dataset_inspect.set_defaults(handler=cmd_dataset_inspect)
+    dataset_list.set_defaults(handler=cmd_dataset_list)
+
+    experts = _command(commands, "experts", "measure each task's scripted expert")
+    experts.add_argument("--tasks", nargs="+", metavar="TASK", help="default: all tasks")
+    experts.add_argument(
+        "--episodes", type=_positive_int, default=10, help="episodes per task, one per fixed goal"
+    )
+    _horizon_flag(experts)
+    _json_flag(experts)
+    experts.set_defaults(handler=cmd_experts)
+
+    perf = _command(commands, "perf", "training speed of PVP-TD3 against stock SB3 TD3")
+    perf.add_argument("--task", default="reach-v3", help="the task both train on")
+    perf.add_argument(
+        "--warmup", type=_positive_int, default=1000, help="env steps before the timing"
+    )
+    perf.add_argument("--steps", type=_positive_int, default=3000, help="timed env steps per round")
+    perf.add_argument(
+        "--rounds", type=_positive_int, default=2, help="alternating rounds of each (A B A B)"
+    )
+    _seed_flag(perf)
+    perf.add_argument("--out", default="results/perf.json", help="the JSON file written")
     perf.set_defaults(handler=cmd_perf)
     return parser
 
 
-def _add_human_flags(parser: argparse.ArgumentParser) -> None:
-    for name, kind in HUMAN_FLAGS.items():
-        parser.add_argument("--" + name.replace("_", "-"), type=kind, default=None)
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("benchsuite")
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        return "(not installed)"
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, _interrupt)
     try:
         return args.handler(args)
     except BadInput as error:
@@ -1124,6 +1358,23 @@ def main(argv: list[str] | None = None) -> int:
             traceback.print_exc()
         errors.print(f"[bold red]error:[/] {error}", highlight=False)
         return 2
+    except KeyboardInterrupt:
+        errors.print(
+            "interrupted: the finished runs are kept; the runs in flight are left pending "
+            "(the same command resumes them)",
+            highlight=False,
+        )
+        return 130
+
+
+def _interrupt(signum, frame) -> None:
+    """Ctrl-C, or SIGTERM (what `timeout` and cluster schedulers send): the processes this
+    command started (workers, the progress queue's manager) are killed first, so that nothing
+    outlives the command and no with-block waits for a run to finish; the runs in flight write
+    no summary and stay pending."""
+    for child in multiprocessing.active_children():
+        child.kill()
+    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":

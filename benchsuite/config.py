@@ -47,8 +47,9 @@ from benchsuite.algorithms.base import Algorithm
 from benchsuite.datasets.recipe import DatasetRecipe
 from benchsuite.datasets.store import NAME_PATTERN
 from benchsuite.errors import BadInput, UnknownName
+from benchsuite.humans import human_class
 from benchsuite.humans.simulated import SimulatedHumanConfig, with_task_rule
-from benchsuite.registry import HUMANS, TASKS
+from benchsuite.registry import TASKS
 
 
 def _known_task(name: str) -> str:
@@ -288,7 +289,7 @@ def validate_suite(data: dict, path: Path, lines: dict[tuple, Any] | None = None
 
 def _check_recorded_humans(suite: Suite, path: Path, lines: dict) -> list[str]:
     """Every algorithm that learns from a human must take in a recorded human's dataset."""
-    recorded = [name for name, spec in suite.humans.items() if spec.get("model") == "dataset"]
+    recorded = [name for name, spec in suite.humans.items() if human_class(spec).dataset(spec)]
     if not recorded:
         return []
     problems = []
@@ -308,18 +309,16 @@ def _check_rules_fit_tasks(suite: Suite, path: Path, lines: dict) -> list[str]:
     included, must judge each task's actions, with a threshold in that rule's range."""
     humans = []
     for name, spec in suite.humans.items():
-        if spec.get("model") == "dataset":
-            humans.append((("humans", name, "online"), spec.get("online")))
-        elif spec.get("model", "simulated") == "simulated":
-            humans.append((("humans", name), spec))
+        humans += [
+            (("humans", name, *where), inner)
+            for where, inner in human_class(spec).simulated_specs(spec)
+        ]
     humans += [
         (("datasets", name, "human"), recipe.human.model_dump())
         for name, recipe in suite.datasets.items()
     ]
     problems: list[str] = []
     for where, spec in humans:
-        if spec is None:
-            continue
         config = SimulatedHumanConfig.model_validate(spec)
         for task in suite.tasks:
             try:
@@ -384,7 +383,7 @@ def _check_human(spec, where: tuple, path: Path, lines: dict) -> list[str]:
     if not isinstance(spec, dict):
         return [_located(path, lines, where, f"{_dotted(where)}: expected a mapping")]
     try:
-        cls = HUMANS.get(spec.get("model", "simulated"))
+        cls = human_class(spec)
     except UnknownName as error:
         return [_located(path, lines, (*where, "model"), f"{_dotted(where)}.model: {error}")]
     return _validate_with(cls.Config, spec, where, path, lines)

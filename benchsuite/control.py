@@ -21,12 +21,26 @@ and the time the human takes to decide (its expert and its rule) to `self.human_
 """
 
 import time
+from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
 
-from benchsuite.humans.simulated import HumanStep
+from benchsuite.humans.base import HumanStep
 from benchsuite.metrics import ComplianceLog
+
+
+@dataclass(frozen=True)
+class Transition:
+    """One env step of a training run as the algorithm sees it: the step record of
+    SharedControl is in `info`."""
+
+    obs: np.ndarray
+    next_obs: np.ndarray  # the true next observation, also at an episode's end
+    reward: float
+    terminated: bool
+    truncated: bool
+    info: dict
 
 
 class SharedControl(gym.Wrapper):

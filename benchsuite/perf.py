@@ -24,10 +24,11 @@ from stable_baselines3 import TD3
 from torch.utils._python_dispatch import TorchDispatchMode
 
 from benchsuite.algorithms.pvp import PVP, PVPConfig
+from benchsuite.budget import Budget
 from benchsuite.errors import BadInput
 from benchsuite.humans import make_human
 from benchsuite.tasks import Task
-from benchsuite.training import Budget, Session
+from benchsuite.training import Session
 
 aten = torch.ops.aten
 GEMMS = {

@@ -84,7 +84,9 @@ class Registry:
 ALGORITHMS = Registry(
     "algorithm", "benchsuite.algorithms", builtin_modules=("benchsuite.algorithms",)
 )
-HUMANS = Registry("human", "benchsuite.humans", builtin_modules=("benchsuite.humans",))
+HUMANS = Registry(
+    "human", "benchsuite.humans", builtin_modules=("benchsuite.humans", "benchsuite.datasets.human")
+)
 TASKS = Registry(
     "task",
     "benchsuite.tasks",

@@ -2,14 +2,18 @@
 
     algorithm, task, budget = load_policy(Path("results/bench/RUN_ID"))
     episodes, seconds = evaluate_saved(Path("results/bench/RUN_ID"))  # as its last evaluation
+    curve = read_curve(Path("results/bench/RUN_ID"))  # benchsuite.files: its columns
 
 `evaluate_saved` plays the run's fixed evaluation goals with its budget's horizon and
-`eval_until_success`, in a new evaluation env, so its success is the run's final success.
+`eval_until_success`, in a new evaluation env, so its success is the run's final success;
+with goals="train" it plays the first goals the run's training env drew instead (the same
+generator, seeded by the run's seed): the goals it learned on, against the held-out ones.
 """
 
 import contextlib
 import time
 from pathlib import Path
+from typing import Literal
 
 import torch
 import yaml
@@ -17,24 +21,29 @@ import yaml
 from benchsuite.algorithms import make_algorithm
 from benchsuite.algorithms.base import CPU, Algorithm
 from benchsuite.errors import BadInput
-from benchsuite.evaluation import Episode, evaluate, evaluation_env
+from benchsuite.evaluation import Episode, evaluate, evaluation_env, run_episode
 from benchsuite.registry import TASKS
 from benchsuite.tasks import Task
 
 POLICY_FILES = ("model.pt", "model.zip")
 
 
-def load_policy(run_dir: Path, device: torch.device = CPU) -> tuple[Algorithm, Task, dict]:
-    """(the run's algorithm with its final policy loaded, its task, its budget as recorded)."""
+def read_spec(run_dir: Path) -> dict:
+    """The run's spec.yaml (its task, algorithm, human, budget and seed)."""
     spec_file = run_dir / "spec.yaml"
     if not spec_file.is_file():
         raise BadInput(f"{run_dir}: not a run folder (it has no spec.yaml)")
+    return yaml.safe_load(spec_file.read_text())
+
+
+def load_policy(run_dir: Path, device: torch.device = CPU) -> tuple[Algorithm, Task, dict]:
+    """(the run's algorithm with its final policy loaded, its task, its budget as recorded)."""
+    spec = read_spec(run_dir)
     if not any((run_dir / name).is_file() for name in POLICY_FILES):
         raise BadInput(
             f"{run_dir}: no saved policy ({' or '.join(POLICY_FILES)}): the run has not "
             "finished, or its folder was copied without model files (as baselines/ are)"
         )
-    spec = yaml.safe_load(spec_file.read_text())
     task = TASKS.get(spec["task"])
     env = evaluation_env(task, spec["budget"].get("horizon"))
     spaces = env.observation_space, env.action_space
@@ -45,24 +54,34 @@ def load_policy(run_dir: Path, device: torch.device = CPU) -> tuple[Algorithm, T
     return algorithm, task, spec["budget"]
 
 
+Goals = Literal["fixed", "train"]
+
+
 def evaluate_saved(
-    run_dir: Path, episodes: int | None = None, until_success: bool | None = None
+    run_dir: Path,
+    episodes: int | None = None,
+    until_success: bool | None = None,
+    goals: Goals = "fixed",
 ) -> tuple[list[Episode], float]:
     """(episodes, the seconds they took to play): the saved policy on the run's first
-    `episodes` fixed goals (default: the run's eval_episodes), each episode to the horizon
-    or, with `until_success` (default: the run's eval_until_success), to its first success.
-    One torch thread, as a run's."""
+    `episodes` fixed goals (default: the run's eval_episodes), or with goals="train" on the
+    first goals of a training env seeded like the run's; each episode to the horizon or, with
+    `until_success` (default: the run's eval_until_success), to its first success. One torch
+    thread, as a run's."""
     torch.set_num_threads(1)
     algorithm, task, budget = load_policy(run_dir)
     if until_success is None:
         until_success = budget.get("eval_until_success", False)
-    with contextlib.closing(evaluation_env(task, budget.get("horizon"))) as env:
+    count = episodes or budget["eval_episodes"]
+    horizon = budget.get("horizon")
+    if goals == "fixed":
+        env = evaluation_env(task, horizon)
+    else:
+        env = task.make_env(read_spec(run_dir)["seed"], horizon)
+    with contextlib.closing(env):
         start = time.perf_counter()
-        played = evaluate(
-            algorithm.act,
-            task,
-            episodes or budget["eval_episodes"],
-            until_success=until_success,
-            env=env,
-        )
+        if goals == "fixed":
+            played = evaluate(algorithm.act, task, count, until_success=until_success, env=env)
+        else:  # each reset draws the training generator's next goal
+            played = [run_episode(env, algorithm.act, None, until_success) for _ in range(count)]
         return played, time.perf_counter() - start

@@ -4,7 +4,7 @@ the budget, periodic evaluation of the agent alone on the fixed goals, and the r
 Algorithms drive the session; the session never calls into the algorithm except its policy
 (for evaluation) and `curve_extras` (figures for the curve):
 
-    if getattr(human, "recording", None) is not None:
+    if human is not None and human.recording is not None:
         algorithm.preload(human.recording)
     session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation, record)
     algorithm.learn(session)        # loops `while session.running: session.step(action)`
@@ -12,7 +12,6 @@ Algorithms drive the session; the session never calls into the algorithm except 
     session.close()
 """
 
-import dataclasses
 import math
 import os
 import time
@@ -25,8 +24,8 @@ import torch
 
 from benchsuite.algorithms import algorithm_class, make_algorithm
 from benchsuite.algorithms.base import CPU
-from benchsuite.control import SharedControl
-from benchsuite.datasets.record import EpisodeRecorder
+from benchsuite.budget import Budget
+from benchsuite.control import SharedControl, Transition
 from benchsuite.evaluation import (
     evaluate,
     evaluation_env,
@@ -34,57 +33,13 @@ from benchsuite.evaluation import (
     mean_return,
     success_rate,
 )
-from benchsuite.humans import make_human
+from benchsuite.humans import Human, make_human
+from benchsuite.recording import EpisodeRecorder
 from benchsuite.tasks import Task
 
 
 class TrainingDiverged(RuntimeError):
     """A loss became NaN or infinite: the run is saved as failed, the suite goes on."""
-
-
-@dataclass(frozen=True)
-class Budget:
-    env_steps: int = 10_000
-    eval_every: int = 2_000
-    eval_episodes: int = 10
-    horizon: int | None = None  # None: the task's default (500 on Meta-World)
-    end_on_success: bool | None = None  # training episodes end at their first success;
-    # None: the algorithm's default (`for_algorithm`)
-    human_steps: int | None = None  # cap on human-controlled steps (None: no cap)
-    eval_until_success: bool = False  # evaluation episodes end at their first success
-
-    def for_algorithm(self, uses_human: bool) -> "Budget":
-        """The budget with `end_on_success` decided: unset, it is on for the algorithms that
-        learn from a human (Meta-World's `terminate_on_success`: more goals per env step) and
-        off for those that do not (td3 learns from the reward that keeps coming while the task
-        stays solved; the expert does not learn)."""
-        if self.end_on_success is not None:
-            return self
-        return dataclasses.replace(self, end_on_success=uses_human)
-
-    def recorded(self) -> dict:
-        """The budget as a run's spec (and hash) and a dataset's metadata hold it. A key added
-        after runs were committed is left out at its default, so that what was recorded
-        before it still matches (the same run ids, the same dataset recipes)."""
-        return {
-            key: value
-            for key, value in dataclasses.asdict(self).items()
-            if ADDED_LATER.get(key, object()) != value
-        }
-
-
-ADDED_LATER = {"eval_until_success": False}
-"""Budget keys added after the committed baselines, with their defaults."""
-
-
-@dataclass(frozen=True)
-class Transition:
-    obs: np.ndarray
-    next_obs: np.ndarray  # the true next observation, also at an episode's end
-    reward: float
-    terminated: bool
-    truncated: bool
-    info: dict
 
 
 TIME_PARTS = ("updates", "env", "human", "evaluation", "other")
@@ -124,7 +79,7 @@ class Session:
     def __init__(
         self,
         task: Task,
-        human,
+        human: Human | None,
         budget: Budget,
         seed: int,
         algorithm,
@@ -143,9 +98,9 @@ class Session:
         self.control = None
         # A recorded human replays its dataset (preloaded by `train`); online it steps in only
         # when it continues as a simulated human, else it only judges (a human budget of 0).
-        self.recording = getattr(human, "recording", None)
+        self.recording = human.recording if human is not None else None
         if human is not None:
-            cap = budget.human_steps if getattr(human, "acts_online", True) else 0
+            cap = budget.human_steps if human.acts_online else 0
             env = self.control = SharedControl(env, human, cap)
         if record and self.control is None:
             raise ValueError("recording needs a human in the loop (the step record)")
@@ -362,7 +317,7 @@ def train(
     uses_human = algorithm_class(algorithm_spec).uses_human
     budget = budget.for_algorithm(uses_human)
     human = make_human(human_spec or {}, task, seed) if uses_human else None
-    if getattr(human, "recording", None) is not None:
+    if human is not None and human.recording is not None:
         algorithm.preload(human.recording)
     session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation, record)
     try:

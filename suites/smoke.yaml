@@ -1,5 +1,5 @@
 name: smoke
-description: the smallest real suite, for tests and a first look (the runner is not built yet)
+description: the smallest real suite, a first look (make smoke), four short runs on reach-v3 and their leaderboard
 seeds: 1
 budget:
   env_steps: 1000

@@ -5,7 +5,7 @@ import pytest
 
 from benchsuite.control import SharedControl
 from benchsuite.humans import make_human
-from benchsuite.humans.inspect import stand_in_agent
+from benchsuite.inspection import stand_in_agent
 from benchsuite.metrics import FLAGS
 from benchsuite.registry import TASKS
 

@@ -14,19 +14,20 @@ import pytest
 from conftest import run_cli
 
 from benchsuite.algorithms.imitation import INTERVENTION
+from benchsuite.budget import Budget
 from benchsuite.config import load_suite
-from benchsuite.datasets.collect import collect, made_by
 from benchsuite.datasets.quality import quality
 from benchsuite.datasets.recipe import DatasetRecipe
-from benchsuite.datasets.record import RECORD_FIELDS
 from benchsuite.datasets.store import DATASETS_VARIABLE, read_dataset, write_dataset
 from benchsuite.humans.rules import make_rule
 from benchsuite.humans.simulated import SimulatedHumanConfig
 from benchsuite.metrics import compliance_figures
+from benchsuite.plan import plan
+from benchsuite.recording import RECORD_FIELDS
 from benchsuite.registry import TASKS
-from benchsuite.runner.plan import plan
+from benchsuite.runner.collect import collect, made_by
 from benchsuite.tasks import env_spec
-from benchsuite.training import Budget, train
+from benchsuite.training import train
 
 BUDGET = Budget(env_steps=400, eval_every=200, eval_episodes=2, horizon=100)
 HUMAN = {"model": "simulated", "epsilon": 0.2, "kappa": 0.3}

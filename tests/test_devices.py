@@ -10,9 +10,10 @@ import torch
 from conftest import flat, run_cli
 
 from benchsuite.algorithms import make_algorithm
+from benchsuite.budget import Budget
 from benchsuite.devices import resolve_device
 from benchsuite.errors import BadInput
-from benchsuite.training import Budget, train
+from benchsuite.training import train
 
 HAS_CUDA = torch.cuda.is_available()
 DEVICES = ["cpu", *(["cuda"] if HAS_CUDA else [])]

@@ -6,6 +6,7 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import flat, run_cli
 
@@ -64,3 +65,28 @@ def test_a_folder_without_a_policy_is_bad_input(runs, tmp_path):
     assert "no saved policy (model.pt or model.zip)" in flat(done.stderr)
     done = run_cli("evaluate", str(tmp_path))
     assert done.returncode == 2 and "not a run folder (it has no spec.yaml)" in flat(done.stderr)
+
+
+def test_train_goals_are_the_first_goals_of_a_training_env_seeded_like_the_run(runs, reach):
+    from benchsuite.evaluation import run_episode
+    from benchsuite.saved import load_policy
+
+    (bc,) = [run for run in runs if ".bc." in run.name]
+    task, _ = reach
+    env = task.make_env(0, 60)  # the run's seed and horizon
+    drawn = []
+    for _ in range(3):
+        env.reset()
+        drawn.append(env.goal.copy())
+    fixed = task.eval_goals(3)
+    assert not any(np.allclose(goal, other) for goal in drawn for other in fixed)
+    policy = load_policy(bc)[0]
+    env = task.make_env(0, 60)
+    expected = [run_episode(env, policy.act, goal) for goal in drawn]
+    played, _ = evaluate_saved(bc, goals="train", until_success=False)
+    assert played == expected
+    assert played != evaluate_saved(bc, until_success=False)[0]
+    shown = run_cli("evaluate", str(bc), "--goals", "train", "--json")
+    assert shown.returncode == 0, shown.stderr
+    report = json.loads(shown.stdout)
+    assert report["goals"] == "train" and report["episodes"] == 3

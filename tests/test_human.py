@@ -16,8 +16,8 @@ import pytest
 from benchsuite.control import SharedControl
 from benchsuite.errors import BadInput
 from benchsuite.humans import SimulatedHuman, make_human
-from benchsuite.humans.inspect import inspect_human, stand_in_agent
 from benchsuite.humans.rules import RULES, DirectionRule, GapRule, make_rule
+from benchsuite.inspection import inspect_human, stand_in_agent
 from benchsuite.metrics import compliance_figures
 from benchsuite.registry import TASKS
 from benchsuite.tasks import Advice

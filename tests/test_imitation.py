@@ -17,8 +17,9 @@ from benchsuite.algorithms.imitation import (
     Sirius,
     SiriusConfig,
 )
+from benchsuite.budget import Budget
 from benchsuite.humans import make_human
-from benchsuite.training import Budget, Session
+from benchsuite.training import Session
 
 TINY = {"hidden": [16], "batch_size": 16, "updates_per_fit": 5}
 

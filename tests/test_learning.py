@@ -12,9 +12,10 @@ from pathlib import Path
 
 import pytest
 
+from benchsuite.budget import Budget
 from benchsuite.config import load_suite
 from benchsuite.registry import TASKS
-from benchsuite.training import Budget, train
+from benchsuite.training import train
 
 pytestmark = pytest.mark.slow
 

@@ -18,7 +18,7 @@ from conftest import flat, run_cli
 from benchsuite.config import load_suite
 from benchsuite.errors import BadInput
 from benchsuite.evaluation import evaluate, evaluation_env, run_episode
-from benchsuite.humans.inspect import inspect_human
+from benchsuite.inspection import inspect_human
 from benchsuite.registry import TASKS
 from benchsuite.tasks.metadrive import EVAL_START, TRAINING_SCENARIOS
 

@@ -11,8 +11,10 @@ import torch
 
 from benchsuite.algorithms.buffers import ReplayBuffer
 from benchsuite.algorithms.pvp import LOG_FIELDS, PVP, PVPConfig, PVPReweight, PVPReweightConfig
+from benchsuite.budget import Budget
+from benchsuite.control import Transition
 from benchsuite.humans import make_human
-from benchsuite.training import Budget, Session, TrainingDiverged, Transition
+from benchsuite.training import Session, TrainingDiverged
 
 BOX_1D = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
 

@@ -20,7 +20,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from benchsuite.algorithms.pvp import PVP, PVPConfig, PVPReweight, PVPReweightConfig
-from benchsuite.training import Transition
+from benchsuite.control import Transition
 
 OBS_DIM, ACT_DIM, HIDDEN = 3, 2, 5
 OBS_BOX = gym.spaces.Box(-5.0, 5.0, (OBS_DIM,), np.float32)

@@ -4,8 +4,9 @@ a Session on the bare reach-v3 env."""
 import numpy as np
 
 from benchsuite.algorithms.references import ExpertConfig, ExpertReference, TD3Config, TD3Reference
+from benchsuite.budget import Budget
 from benchsuite.registry import ALGORITHMS
-from benchsuite.training import Budget, Session
+from benchsuite.training import Session
 
 TD3_TINY = {"hidden": [32, 32], "batch_size": 32, "learning_starts": 100, "buffer_size": 1000}
 

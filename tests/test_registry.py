@@ -1,6 +1,7 @@
 """The registry: decorators, `add`, lookups with close matches, and entry-point plugins from a
 real installed distribution (tests/plugin_pkg, installed into a temporary directory)."""
 
+import csv
 import json
 import os
 import shutil
@@ -146,9 +147,9 @@ def plugin_site(tmp_path_factory) -> Path:
 
 def _run_with_plugin(site: Path | None, args: list[str]) -> subprocess.CompletedProcess:
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    env.pop("PYTHONPATH", None)
-    if site is not None:
-        env["PYTHONPATH"] = str(site)
+    paths = [str(site)] if site is not None else []
+    paths += [path for path in env.get("PYTHONPATH", "").split(os.pathsep) if path]
+    env["PYTHONPATH"] = os.pathsep.join(paths)
     return subprocess.run(
         [sys.executable, *args], capture_output=True, text=True, env=env, timeout=120, check=False
     )
@@ -170,10 +171,10 @@ def test_plugin_entries_are_listed_with_their_origin(plugin_site):
 
     algorithm = entries["algorithms"]["example-algorithm"]
     assert algorithm["origin"] == PLUGIN_DIST
-    assert algorithm["summary"] == "An example algorithm that always takes the human's action."
+    assert algorithm["summary"].startswith("A linear policy fitted by ridge regression")
     human = entries["humans"]["example-human"]
     assert human["origin"] == PLUGIN_DIST
-    assert human["summary"] == "An example human who follows the task's expert at every step."
+    assert human["summary"].startswith("A human who steps in, with the task's expert action")
     task = entries["tasks"]["point-reach"]
     assert task["origin"] == PLUGIN_DIST
     assert task["summary"] == "point-mass task, horizon 50"
@@ -238,3 +239,41 @@ def test_plugin_task_evaluates_outside_metaworld(plugin_site):
     assert report["reseeded_equals_fresh"]
     assert report["goal_option"]
     assert report["timid_success"] is False
+
+
+PLUGIN_SUITE = textwrap.dedent(
+    """\
+    name: plugin
+    seeds: 2
+    budget: {env_steps: 400, eval_every: 200, eval_episodes: 5}
+    tasks: [point-reach]
+    humans:
+      nudging: {model: example-human, kappa: 0.1}
+    algorithms:
+      linear: {algo: example-algorithm, refit_every: 25}
+    """
+)
+
+
+def test_the_plugin_trains_through_benchsuite_run(plugin_site, tmp_path):
+    """All three plugin kinds together, as a user's suite runs them: the human takes over,
+    the algorithm learns from its takeovers, the task evaluates the policy."""
+    suite = tmp_path / "plugin.yaml"
+    suite.write_text(PLUGIN_SUITE)
+    args = ["-m", "benchsuite.cli", "run", str(suite), "--results", str(tmp_path), "--workers", "1"]
+    result = _run_with_plugin(plugin_site, args)
+    assert result.returncode == 0, result.stdout + result.stderr
+    summaries = [json.loads(path.read_text()) for path in tmp_path.glob("plugin/*/summary.json")]
+    assert len(summaries) == 2
+    for summary in summaries:
+        assert summary["status"] == "done" and summary["env_steps"] == 400
+        assert summary["human_steps"] > 0 and summary["intervention_rate"] > 0
+        curve = list(csv.DictReader((tmp_path / "plugin" / summary["run_id"] / "curve.csv").open()))
+        assert float(curve[0]["success"]) == 0.0  # the zero policy stays at the origin
+        assert summary["final_success"] >= 0.6  # learned from the takeovers
+    listed = _run_with_plugin(
+        plugin_site, ["-m", "benchsuite.cli", "list", "example-human", "--json"]
+    )
+    assert listed.returncode == 0, listed.stderr
+    (entry,) = json.loads(listed.stdout)
+    assert [field["key"] for field in entry["fields"]] == ["model", "kappa"]

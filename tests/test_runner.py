@@ -14,7 +14,7 @@ import pytest
 from conftest import run_cli
 
 from benchsuite.config import load_suite
-from benchsuite.runner.plan import plan
+from benchsuite.plan import plan
 
 TINY = [
     "--set",
@@ -83,7 +83,7 @@ def test_plan_ids_are_stable_across_processes_and_hash_only_what_matters(tmp_pat
     ids = [run.run_id for run in plan(load_suite(path))]
     # pvp: 2 humans x 2 seeds; the expert uses no human: once per seed
     assert len(ids) == 4 + 2 and len(set(ids)) == 6
-    code = "from benchsuite.config import load_suite; from benchsuite.runner.plan import plan;"
+    code = "from benchsuite.config import load_suite; from benchsuite.plan import plan;"
     code += f"print([r.run_id for r in plan(load_suite({str(path)!r}))])"
     other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert other.stdout.strip() == str(ids)
@@ -285,8 +285,8 @@ def test_bad_run_flags(tmp_path, bad):
 
 
 def test_the_executions_log_survives_a_line_cut_short_and_counts_only_runs_trained(tmp_path):
+    from benchsuite.files import append_json_line, read_json_lines
     from benchsuite.runner.execute import Outcome
-    from benchsuite.runner.store import append_json_line, read_json_lines
 
     log = tmp_path / "executions.jsonl"
     append_json_line(log, {"n": 1})
@@ -313,3 +313,51 @@ def test_the_executions_log_survives_a_line_cut_short_and_counts_only_runs_train
         "run_wall_s": 10.0,
         "parallel_efficiency": 0.5,
     }
+
+
+def _session_processes(session: int) -> list[int]:
+    """The live processes of a session (a command started with start_new_session and all it
+    started, orphans included)."""
+    pids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue  # ended meanwhile
+        if int(fields[3]) == session and fields[0] != "Z":  # fields[3]: the session id
+            pids.append(int(stat.parent.name))
+    return pids
+
+
+@pytest.mark.parametrize("how", ["SIGTERM to the command", "Ctrl-C to its process group"])
+def test_an_interrupted_command_ends_every_process_it_started(tmp_path, how):
+    path = _suite(tmp_path, "pvp: {algo: pvp}\n")
+    results = tmp_path / "results"
+    command = _command(path, results, "--set", "budget.env_steps=20000")
+    command[command.index("--workers") + 1] = "2"
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+    )
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((results / "t").glob("*/spec.yaml"))) < 2:
+        time.sleep(0.2)
+    assert len(_session_processes(process.pid)) >= 4  # the command, its helper, 2 workers
+    if how.startswith("SIGTERM"):
+        process.send_signal(signal.SIGTERM)
+    else:
+        os.killpg(process.pid, signal.SIGINT)
+    _, stderr = process.communicate(timeout=20)
+    assert process.returncode == 130, stderr
+    assert "Traceback" not in stderr and "left pending" in stderr
+    deadline = time.time() + 10
+    while time.time() < deadline and _session_processes(process.pid):
+        time.sleep(0.2)
+    assert _session_processes(process.pid) == []
+    assert not list((results / "t").glob("*/summary.json"))  # the runs in flight stay pending
+    again = run_cli("run", str(path), "--results", str(results), "--dry-run")
+    assert "4 runs, 4 to run" in " ".join(again.stdout.split()), again.stdout

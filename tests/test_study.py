@@ -16,7 +16,7 @@ import pytest
 from conftest import flat, run_cli
 
 from benchsuite.errors import BadInput
-from benchsuite.runner.store import read_json, write_csv
+from benchsuite.files import read_json, write_csv
 from benchsuite.studies.config import load_study
 from benchsuite.studies.space import apply, base_values, grid, suggest
 from benchsuite.studies.trials import TrialRuns, label
@@ -277,10 +277,21 @@ def test_a_stored_study_with_other_directions_or_a_bad_storage_is_bad_input(tmp_
         open_study("s", spec, "nosuchdialect://x")
 
 
-def test_show_of_a_study_never_run_says_so(tmp_path):
-    done = run_cli("study", "show", str(_study(tmp_path)), "--results", str(tmp_path / "r"))
+def test_show_of_a_study_never_run_says_so_and_creates_nothing(tmp_path):
+    path = _study(tmp_path)
+    done = run_cli("study", "show", str(path), "--results", str(tmp_path / "r"))
     assert done.returncode == 2
-    assert "not in this storage" in flat(done.stderr)
+    assert f"no storage at sqlite:///{tmp_path / 'r'}" in flat(done.stderr)
+    assert not (tmp_path / "r").exists()
+    journal = tmp_path / "j.log"
+    done = run_cli("study", "show", str(path), "--storage", f"journal:{journal}")
+    assert done.returncode == 2 and "no journal file" in flat(done.stderr)
+    assert not journal.exists()
+    empty = tmp_path / "empty.db"
+    empty.touch()  # an SQLite file that holds no study
+    done = run_cli("study", "show", str(path), "--storage", f"sqlite:///{empty}")
+    assert done.returncode == 2 and "holds no Optuna study" in flat(done.stderr)
+    assert empty.stat().st_size == 0
 
 
 @pytest.mark.parametrize("path", sorted(SUITES.glob("*-study.yaml")), ids=lambda p: p.name)

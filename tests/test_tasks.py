@@ -12,11 +12,12 @@ import pytest
 from metaworld.env_dict import ALL_V3_ENVIRONMENTS
 from metaworld.policies import ENV_POLICY_MAP
 
+from benchsuite.budget import Budget
 from benchsuite.evaluation import run_episode
 from benchsuite.registry import TASKS
 from benchsuite.tasks import Task
 from benchsuite.tasks.metaworld import DEFAULT_HORIZON, MetaWorldTask
-from benchsuite.training import Budget, train
+from benchsuite.training import train
 
 
 @pytest.mark.parametrize("name", sorted(ALL_V3_ENVIRONMENTS))

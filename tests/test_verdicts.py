@@ -16,6 +16,7 @@ from scipy.stats import trim_mean
 from test_report import report_json
 
 from benchsuite.config import Comparison, load_suite
+from benchsuite.plan import plan
 from benchsuite.report.comparisons import compare
 from benchsuite.report.stats import (
     BOOTSTRAP_REPS,
@@ -24,7 +25,6 @@ from benchsuite.report.stats import (
     paired_difference,
     seeds_needed,
 )
-from benchsuite.runner.plan import plan
 
 TASKS = ["reach-v3", "push-v3", "door-open-v3"]
 
@@ -346,10 +346,11 @@ def test_the_table_fits_80_columns_and_cuts_no_name():
 def test_a_seed_gives_every_algorithm_the_same_goals_and_human_stream(monkeypatch):
     """Two algorithms that act differently, one seed: the same goal in each training episode,
     the same evaluation goals, the human's generator in the same state at the start."""
+    from benchsuite.budget import Budget
     from benchsuite.humans.simulated import SimulatedHuman
     from benchsuite.registry import TASKS
     from benchsuite.tasks.metaworld import MetaWorldEnv
-    from benchsuite.training import Budget, train
+    from benchsuite.training import train
 
     training_goals, evaluation_goals, human_draws = [], [], []
     reset = MetaWorldEnv.reset

@@ -8,7 +8,7 @@ import torch
 from pydantic import ValidationError
 
 from benchsuite.algorithms import imitation, pvp, references
-from benchsuite.algorithms.base import CPU, Algorithm
+from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig, TrainingSession
 from benchsuite.errors import BadInput, from_validation_error
 from benchsuite.registry import ALGORITHMS
 
@@ -40,4 +40,13 @@ def make_algorithm(
     return algorithm_class(spec, where)(config, observation_space, action_space, seed, device)
 
 
-__all__ = ["imitation", "make_algorithm", "pvp", "references", "validate_algorithm"]
+__all__ = [
+    "Algorithm",
+    "AlgorithmConfig",
+    "TrainingSession",
+    "imitation",
+    "make_algorithm",
+    "pvp",
+    "references",
+    "validate_algorithm",
+]

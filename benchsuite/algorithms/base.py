@@ -14,8 +14,9 @@ run draws the same batches and noise on every device.
 """
 
 from abc import ABC, abstractmethod
+from contextlib import AbstractContextManager
 from pathlib import Path
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
@@ -24,7 +25,44 @@ from pydantic import BaseModel, ConfigDict
 
 from benchsuite.errors import BadInput
 
+if TYPE_CHECKING:  # training imports the algorithms: for the annotations only
+    from benchsuite.budget import Budget
+    from benchsuite.control import Transition
+
 CPU = torch.device("cpu")
+
+
+@runtime_checkable
+class TrainingSession(Protocol):
+    """What `learn` drives: the run's env inside shared control with its human, its budget,
+    evaluation on schedule and its logs (benchsuite.training.Session implements it)."""
+
+    budget: "Budget"  # env_steps, eval_every, human_steps, ... of the run
+    env: gym.Env  # the training env as the algorithm sees it (its spaces)
+    obs: np.ndarray  # the current observation
+    env_steps: int  # env steps taken so far
+
+    @property
+    def running(self) -> bool:
+        """False once the budget's env steps are spent: `learn` returns then."""
+
+    @property
+    def human_steps_left(self) -> int | None:
+        """The human's steps left in its budget (None: no cap)."""
+
+    def step(self, action: np.ndarray | None) -> "Transition":
+        """One env step with the agent's proposal; None puts the human in full control (a
+        demonstration). The human may take over; the transition's info holds the step
+        record (novice_action, behavior_action, takeover, takeover_start, ...)."""
+
+    def end_episode(self) -> None:
+        """Ends the current episode early (a demonstration that has done its job)."""
+
+    def log(self, **values: float | None) -> None:
+        """A row of the training log (train.csv)."""
+
+    def timing(self, part: str) -> AbstractContextManager[None]:
+        """Adds the block's wall time to `part` ("updates") of the run's time breakdown."""
 
 
 class AlgorithmConfig(BaseModel):
@@ -61,7 +99,7 @@ class Algorithm(ABC):
         raise BadInput(f"{self.config.algo} cannot learn from a recorded human's dataset")
 
     @abstractmethod
-    def learn(self, session) -> None:
+    def learn(self, session: TrainingSession) -> None:
         """Trains until the session's budget is spent (`session.running` turns False)."""
 
     @abstractmethod
@@ -88,11 +126,6 @@ class Algorithm(ABC):
     def load(self, path: Path) -> None:
         file = Path(path).with_suffix(".pt")
         self.load_policy_state(torch.load(file, map_location=self.device, weights_only=True))
-
-    @classmethod
-    def describe(cls) -> str:
-        doc = (cls.__doc__ or "").strip()
-        return doc.splitlines()[0] if doc else cls.__name__
 
 
 def _on_cpu(state):

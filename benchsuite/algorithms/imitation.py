@@ -29,7 +29,7 @@ import numpy as np
 import torch
 from pydantic import Field
 
-from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig
+from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig, TrainingSession
 from benchsuite.algorithms.networks import mlp_policy
 from benchsuite.registry import ALGORITHMS
 
@@ -38,8 +38,8 @@ DEMO, INTERVENTION, PRE_INTERVENTION, ROLLOUT = range(4)
 
 class ImitationConfig(AlgorithmConfig):
     hidden: list[int] = Field(default_factory=lambda: [256, 256], description="MLP widths")
-    learning_rate: float = Field(1e-3, gt=0.0)
-    batch_size: int = Field(256, ge=1)
+    learning_rate: float = Field(1e-3, gt=0.0, description="Adam's step size")
+    batch_size: int = Field(256, ge=1, description="rows per gradient step")
     updates_per_fit: int = Field(
         1000,
         ge=1,
@@ -78,8 +78,15 @@ class SiriusConfig(HGDAggerConfig):
         "fit, at each refit after the first (None: updates_per_fit at every refit; 0.5 "
         "learned less in suites/imitation-refits.yaml)",
     )
-    intervention_share: float = Field(0.5, gt=0.0, lt=1.0)
-    pre_intervention_share: float = Field(0.002, ge=0.0, lt=1.0)
+    intervention_share: float = Field(
+        0.5, gt=0.0, lt=1.0, description="the intervention rows' share of the sampling weight"
+    )
+    pre_intervention_share: float = Field(
+        0.002,
+        ge=0.0,
+        lt=1.0,
+        description="the pre-intervention rows' share of the sampling weight",
+    )
     pre_window: int = Field(15, ge=0, description="agent steps before a takeover start")
 
 
@@ -224,7 +231,7 @@ class BehaviourCloning(ImitationLearner):
 
     Config = BCConfig
 
-    def learn(self, session) -> None:
+    def learn(self, session: TrainingSession) -> None:
         self.fit_preloaded(session)
         self.collect_demonstrations(session, self.config.demo_steps, session.budget.eval_every)
 
@@ -243,7 +250,7 @@ class HGDAgger(ImitationLearner):
         new_rows = int(np.count_nonzero(weights[self.fitted_rows :] > 0))
         return math.ceil(round(per_row * new_rows, 9))  # 0.1 * 30 is 3 steps, not 4
 
-    def learn(self, session) -> None:
+    def learn(self, session: TrainingSession) -> None:
         cfg = self.config
         self.fit_preloaded(session)
         if cfg.initial_demo_steps:

@@ -45,7 +45,7 @@ import numpy as np
 import torch
 from pydantic import Field, model_validator
 
-from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig
+from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig, TrainingSession
 from benchsuite.algorithms.buffers import ReplayBuffer
 from benchsuite.algorithms.networks import TwinCritic, mlp_policy
 from benchsuite.algorithms.ratios import FixedRatio, Ratio, RatioConfig
@@ -66,15 +66,15 @@ class PVPConfig(AlgorithmConfig):
         description="which published update: the paper's equations, the PVP code's, PVP4Real's",
     )
     hidden: list[int] = Field(default_factory=lambda: [256, 256], description="MLP widths")
-    learning_rate: float = Field(1e-4, gt=0.0)
-    batch_size: int = Field(128, ge=2)
-    gamma: float = Field(0.99, ge=0.0, lt=1.0)
+    learning_rate: float = Field(1e-4, gt=0.0, description="Adam's step size, actor and critic")
+    batch_size: int = Field(128, ge=2, description="rows per update, both buffers together")
+    gamma: float = Field(0.99, ge=0.0, lt=1.0, description="discount of the TD target")
     tau: float = Field(0.005, gt=0.0, le=1.0, description="Polyak factor of the targets")
     buffer_size: int = Field(50_000, ge=1, description="capacity of each of the two buffers")
     learning_starts: int = Field(100, ge=0, description="uniform random proposals before")
     policy_delay: int = Field(2, ge=1, description="critic update attempts per actor update")
-    target_noise: float = Field(0.2, ge=0.0)
-    target_noise_clip: float = Field(0.5, ge=0.0)
+    target_noise: float = Field(0.2, ge=0.0, description="std of the target policy's noise")
+    target_noise_clip: float = Field(0.5, ge=0.0, description="clip of the target policy's noise")
     proxy_coef: float = Field(1.0, ge=0.0, description="weight of the proxy-value loss")
     q_bound: float = Field(1.0, gt=0.0, description="proxy targets: +q_bound human, -q_bound agent")
     gradient_steps: int = Field(1, ge=1, description="updates per env step")
@@ -97,8 +97,15 @@ class PVPConfig(AlgorithmConfig):
 
 class PVPReweightConfig(PVPConfig):
     algo: Literal["pvp_reweight"] = "pvp_reweight"
-    ratio: RatioConfig = Field(default_factory=FixedRatio)
-    apply: Literal["sample", "loss"] = "sample"
+    ratio: RatioConfig = Field(
+        default_factory=FixedRatio,
+        description="the human:agent ratio r: {mode: fixed | schedule | adaptive, ...}",
+    )
+    apply: Literal["sample", "loss"] = Field(
+        "sample",
+        description="sample: a human share r / (1 + r) of each batch; loss: 50/50 batches, "
+        "each row's loss weighed by 2r / (1 + r) or 2 / (1 + r)",
+    )
 
 
 @ALGORITHMS.register("pvp")
@@ -147,7 +154,7 @@ class PVP(Algorithm):
     def curve_extras(self) -> dict:
         return {"ratio": self.ratio_now}
 
-    def learn(self, session) -> None:
+    def learn(self, session: TrainingSession) -> None:
         cfg = self.config
         total = session.budget.env_steps
         low, high = self.action_space.low, self.action_space.high

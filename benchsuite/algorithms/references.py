@@ -10,7 +10,7 @@ from pydantic import Field
 from stable_baselines3 import TD3
 from stable_baselines3.common.noise import NormalActionNoise
 
-from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig
+from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig, TrainingSession
 from benchsuite.registry import ALGORITHMS
 
 
@@ -35,20 +35,20 @@ class ExpertReference(Algorithm):
     def act(self, obs: np.ndarray) -> np.ndarray:
         return self.expert(obs)
 
-    def learn(self, session) -> None:
+    def learn(self, session: TrainingSession) -> None:
         while session.running:  # the expert's own episodes make the curve's x-axis comparable
             session.step(self.act(session.obs))
 
 
 class TD3Config(AlgorithmConfig):
     algo: Literal["td3"] = "td3"
-    hidden: list[int] = Field(default_factory=lambda: [256, 256])
-    learning_rate: float = Field(1e-3, gt=0.0)
-    batch_size: int = Field(128, ge=2)
-    gamma: float = Field(0.99, ge=0.0, lt=1.0)
-    tau: float = Field(0.005, gt=0.0, le=1.0)
-    buffer_size: int = Field(50_000, ge=1)
-    learning_starts: int = Field(100, ge=0)
+    hidden: list[int] = Field(default_factory=lambda: [256, 256], description="MLP widths")
+    learning_rate: float = Field(1e-3, gt=0.0, description="Adam's step size")
+    batch_size: int = Field(128, ge=2, description="rows per update")
+    gamma: float = Field(0.99, ge=0.0, lt=1.0, description="discount of the TD target")
+    tau: float = Field(0.005, gt=0.0, le=1.0, description="Polyak factor of the targets")
+    buffer_size: int = Field(50_000, ge=1, description="replay buffer capacity")
+    learning_starts: int = Field(100, ge=0, description="uniform random actions before")
     action_noise: float = Field(0.1, ge=0.0, description="std of the Gaussian exploration noise")
 
 
@@ -106,7 +106,7 @@ class TD3Reference(Algorithm):
         action, _ = self.model.predict(obs, deterministic=True)
         return action
 
-    def learn(self, session) -> None:
+    def learn(self, session: TrainingSession) -> None:
         self.model.set_env(SessionEnv(session))
         sb3_train = self.model.train  # SB3 calls it for its gradient steps: timed as updates
 

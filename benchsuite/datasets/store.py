@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from benchsuite.datasets.record import RECORD_FIELDS
 from benchsuite.errors import BadInput
-from benchsuite.runner.store import owner_gone, this_process
+from benchsuite.files import owner_gone, this_process
+from benchsuite.recording import RECORD_FIELDS
 
 DATASETS_VARIABLE = "BENCHSUITE_DATASETS"
 NAME_PATTERN = r"^[A-Za-z0-9][-_A-Za-z0-9]*-v[0-9]+$"

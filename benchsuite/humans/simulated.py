@@ -22,13 +22,13 @@ falls by `recovery` per agent-controlled step; the human then errs and misses at
     kappa_t = kappa + (1 - kappa) * kappa_gain * L
 """
 
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from benchsuite.errors import BadInput
+from benchsuite.humans.base import Human, HumanStep
 from benchsuite.humans.rules import make_rule
 from benchsuite.registry import HUMANS, TASKS
 from benchsuite.tasks import Advice, Task
@@ -60,14 +60,24 @@ class SimulatedHumanConfig(BaseModel):
         None, description="the intention rule C; None: the task's (direction on Meta-World)"
     )
     threshold: float | None = Field(None, description="the rule's threshold; None: its default")
-    mistake: Literal["uniform", "noise", "noop"] = "uniform"
+    mistake: Literal["uniform", "noise", "noop"] = Field(
+        "uniform",
+        description="what a mistake is: a uniform random action, the expert's plus "
+        "N(0, mistake_scale), or no motion",
+    )
     mistake_scale: float = Field(0.5, gt=0.0, description="std of the `noise` mistake")
     mistake_tries: int = Field(50, ge=1, description="draws to find a mistake that violates C")
     takeover_steps: int = Field(1, ge=1, description="minimum length of a takeover")
-    release: Literal["after", "compliant"] = "after"
+    release: Literal["after", "compliant"] = Field(
+        "after",
+        description="after: decide afresh once the minimum length is over; compliant: keep "
+        "control until the proposals were compliant release_compliant_steps times in a row",
+    )
     release_compliant_steps: int = Field(3, ge=1, description="k of `release: compliant`")
     delay: int = Field(0, ge=0, description="steps from the decision to the takeover")
-    fatigue: FatigueConfig | None = None
+    fatigue: FatigueConfig | None = Field(
+        None, description="{rate, recovery, epsilon_gain, kappa_gain}; None: no fatigue"
+    )
 
     @model_validator(mode="after")
     def _threshold_in_range(self) -> "SimulatedHumanConfig":
@@ -115,20 +125,8 @@ HUMAN_STREAM = 1
 """The human's draws come from their own stream of the run's seed, apart from the learner's."""
 
 
-@dataclass(frozen=True)
-class HumanStep:
-    """What the human did at one step (SharedControl turns it into the step record)."""
-
-    takeover: bool  # the human's action is executed this step
-    decision: bool  # the human was free to choose this step (not held by a takeover or a delay)
-    step_in: bool  # a decision to step in: the takeover starts now, or after the delay
-    action: np.ndarray | None  # the issued action when in control
-    agent_violation: bool  # C(s, proposal)
-    action_violation: bool  # C(s, issued action); False when not in control
-
-
 @HUMANS.register("simulated")
-class SimulatedHuman:
+class SimulatedHuman(Human):
     """Scripted expert with tunable epsilon, kappa, false alarms, takeover dynamics and fatigue."""
 
     Config = SimulatedHumanConfig
@@ -147,6 +145,10 @@ class SimulatedHuman:
     def resolve(cls, config: SimulatedHumanConfig, task: str) -> SimulatedHumanConfig:
         """The config with the rule it uses on `task` written in (planning hashes it)."""
         return with_task_rule(config, TASKS.get(task))
+
+    @classmethod
+    def simulated_specs(cls, spec: dict) -> list[tuple[tuple[str, ...], dict]]:
+        return [((), spec)]
 
     def reset(self) -> None:
         """A new episode: no takeover in progress (workload carries over)."""

@@ -35,10 +35,10 @@ from rliable import (
     plot_utils,
 )
 
+from benchsuite.files import read_csv_columns, read_curve, replacing
 from benchsuite.report.leaderboard import score_matrix, several_humans
 from benchsuite.report.runs import Run
 from benchsuite.report.stats import AGGREGATES, interval, performance_profile
-from benchsuite.runner.store import read_csv_columns, read_curve
 
 BAND_REPS = 1000
 """Bootstrap resamples of a curve's band at each evaluation point (seeded)."""
@@ -395,9 +395,8 @@ class _Figures:
 
 
 def _write_png(figure, path: Path) -> Path:
-    temporary = path.with_name(f".{path.name}.tmp.png")
-    figure.savefig(temporary, dpi=110, bbox_inches="tight")
-    temporary.replace(path)
+    with replacing(path) as temporary:
+        figure.savefig(temporary, dpi=110, bbox_inches="tight")
     return path
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 import yaml
 
 from benchsuite.errors import BadInput
-from benchsuite.runner.store import read_json
+from benchsuite.files import read_json
 
 SHARED_PARTS = ("algorithm", "budget", "benchsuite")
 """What every run of a label has in common, whatever its task."""
@@ -137,7 +137,7 @@ def choose_runs(results: Path, suite=None, latest: bool = False) -> tuple[list[R
     runs = load_runs(results)
     if suite is not None:
         from benchsuite.datasets.store import datasets_root, use_root
-        from benchsuite.runner.plan import plan
+        from benchsuite.plan import plan
 
         rounds = suite.seed_rounds
         with use_root(datasets_root(results.parent)):  # a recorded human's datasets

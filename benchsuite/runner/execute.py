@@ -7,26 +7,18 @@
 - Workers die with the command (Linux), so a killed command leaves no run behind it.
 """
 
-import ctypes
 import multiprocessing
 import os
-import platform
-import signal
-import subprocess
-import sys
 import time
 import traceback
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from benchsuite.algorithms.base import CPU
-from benchsuite.devices import describe_device, resolve_device
-from benchsuite.registry import TASKS
-from benchsuite.runner.plan import RunSpec
-from benchsuite.runner.store import (
+from benchsuite.budget import Budget
+from benchsuite.devices import resolve_device
+from benchsuite.files import (
     Claim,
     append_json_line,
     read_json,
@@ -35,7 +27,11 @@ from benchsuite.runner.store import (
     write_json,
     write_yaml,
 )
-from benchsuite.training import Budget, train
+from benchsuite.plan import RunSpec
+from benchsuite.provenance import repro, worker_init
+from benchsuite.registry import TASKS
+from benchsuite.runner.tracking import write_events
+from benchsuite.training import train
 
 SUMMARY_FIGURES = (
     "env_steps",
@@ -66,20 +62,6 @@ SUMMARY_FIGURES = (
     "env_steps_per_s",
 )
 """The figures of summary.json (null where they do not apply or the run failed)."""
-PACKAGES = (
-    "benchsuite",
-    "torch",
-    "numpy",
-    "gymnasium",
-    "metaworld",
-    "mujoco",
-    "stable-baselines3",
-    "pydantic",
-    "optuna",
-    "minari",
-    "h5py",
-    "metadrive-simulator",
-)
 
 
 class RunPruned(Exception):
@@ -89,6 +71,14 @@ class RunPruned(Exception):
     def __init__(self, curve: list[dict]):
         super().__init__(f"pruned at env step {curve[-1]['env_steps']}")
         self.curve = curve
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How runs execute, not what they compute: neither is part of a run's spec or id."""
+
+    device: str = "cpu"  # a --device name, resolved where the run computes (in repro.json)
+    tensorboard: bool = True  # RUN_DIR/tensorboard/: the curve and training log as events
 
 
 class RunInterrupted(Exception):
@@ -139,12 +129,11 @@ def execute_run(
     planned_status: str,
     progress=None,
     on_evaluation=None,
-    device: str = "cpu",
+    options: RunOptions = RunOptions(),
 ) -> dict:
     """Trains one run (in a worker process) and writes its files; returns its summary.
     A run that another command claimed, or finished since it was planned, is left alone.
-    `on_evaluation` sees each curve point and may raise RunPruned. `device` is a `--device`
-    name, resolved here (where the run computes) and recorded in repro.json."""
+    `on_evaluation` sees each curve point and may raise RunPruned."""
     run_dir = Path(run_dir)
     claim = Claim(run_dir)
     if not claim.acquire():
@@ -154,7 +143,7 @@ def execute_run(
         return {"run_id": spec["run_id"], "status": "claimed"}
     start = time.time()
     try:
-        torch_device = resolve_device(device)
+        torch_device = resolve_device(options.device)
         write_yaml(run_dir / "spec.yaml", spec)
         write_json(run_dir / "repro.json", repro(command, torch_device))
         budget = Budget(**spec["budget"])
@@ -172,6 +161,8 @@ def execute_run(
         write_csv(run_dir / "curve.csv", result.curve)
         if result.train_log:
             write_csv(run_dir / "train.csv", result.train_log)
+        if options.tensorboard:
+            write_events(run_dir, result.curve, result.train_log)
         model.save(run_dir / "model")
         summary = _summary(spec, "done", result=result)
     except RunInterrupted:
@@ -179,6 +170,8 @@ def execute_run(
         raise
     except RunPruned as stop:
         write_csv(run_dir / "curve.csv", stop.curve)
+        if options.tensorboard:
+            write_events(run_dir, stop.curve, [])
         summary = _summary(spec, "pruned")
         summary.update(env_steps=stop.curve[-1]["env_steps"], wall_s=time.time() - start)
     except Exception as error:
@@ -233,66 +226,6 @@ def _summary(spec: dict, status: str, result=None, error: str | None = None) -> 
     return summary
 
 
-def package_versions() -> dict[str, str | None]:
-    """The installed versions of the packages a result depends on (None: not installed)."""
-
-    def package(name: str):
-        try:
-            return version(name)
-        except PackageNotFoundError:
-            return None
-
-    return {name: package(name) for name in PACKAGES}
-
-
-def repro(command: list[str], device=CPU) -> dict:
-    def git(*args: str):
-        try:
-            done = subprocess.run(
-                ["git", *args],
-                capture_output=True,
-                text=True,
-                timeout=10,
-                check=True,
-                cwd=Path(__file__).parent,
-            )
-            return done.stdout.strip()
-        except (OSError, subprocess.SubprocessError):
-            return None
-
-    status = git("status", "--porcelain")
-    return {
-        "git_sha": git("rev-parse", "HEAD"),
-        "git_dirty": None if status is None else bool(status),
-        "packages": package_versions(),
-        "python": platform.python_version(),
-        "cpu": _cpu_name(),
-        "host": platform.node(),
-        "pid": os.getpid(),
-        "command": command,
-        "torch_threads": 1,
-        **describe_device(device),
-        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-    }
-
-
-def _cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def worker_init() -> None:
-    """A worker process: one BLAS thread, and it dies with the command."""
-    os.environ["OMP_NUM_THREADS"] = "1"
-    if sys.platform.startswith("linux"):  # die with the command, even when it is killed -9
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-
-
 @dataclass
 class Outcome:
     summaries: list[dict] = field(default_factory=list)
@@ -337,10 +270,9 @@ def execute(
     command: list[str],
     on_finish=None,
     progress_queue=None,
-    device: str = "cpu",
+    options: RunOptions = RunOptions(),
 ) -> Outcome:
-    """Runs `runs` on `workers` local processes (their torch learners on `device`); calls
-    back as runs finish."""
+    """Runs `runs` on `workers` local processes; calls back as runs finish."""
     outcome = Outcome(workers=workers)
     start = time.perf_counter()
     context = multiprocessing.get_context("spawn")
@@ -355,7 +287,7 @@ def execute(
                 command,
                 status_of(run_dir),
                 progress_queue,
-                device=device,
+                options=options,
             )
             futures[future] = run
         for future in as_completed(futures):
@@ -371,6 +303,7 @@ def execute_on_ray(
     address: str | None,
     workers: int,
     on_finish=None,
+    options: RunOptions = RunOptions(),
 ) -> Outcome:
     """The same runs as Ray tasks (one CPU and one torch thread each), on a local Ray started
     for the command (`address` None, `workers` CPUs) or on an existing cluster (`address`,
@@ -396,7 +329,11 @@ def execute_on_ray(
         remote = ray.remote(num_cpus=1)(_ray_run)
         pending = {
             remote.remote(
-                run.as_dict(), str(results / run.run_id), command, status_of(results / run.run_id)
+                run.as_dict(),
+                str(results / run.run_id),
+                command,
+                status_of(results / run.run_id),
+                options,
             ): run
             for run in runs
         }
@@ -410,6 +347,8 @@ def execute_on_ray(
         ray.shutdown()
 
 
-def _ray_run(spec: dict, run_dir: str, command: list[str], planned_status: str) -> dict:
+def _ray_run(
+    spec: dict, run_dir: str, command: list[str], planned_status: str, options: RunOptions
+) -> dict:
     os.environ["OMP_NUM_THREADS"] = "1"
-    return execute_run(spec, run_dir, command, planned_status)
+    return execute_run(spec, run_dir, command, planned_status, options=options)

@@ -18,10 +18,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 from benchsuite.config import Suite
+from benchsuite.files import read_json, write_json
+from benchsuite.plan import plan
 from benchsuite.report.comparisons import compare, resolved
 from benchsuite.report.runs import load_runs, planned
-from benchsuite.runner.plan import plan
-from benchsuite.runner.store import read_json, write_json
 
 ROUNDS_FILE = "rounds.json"
 

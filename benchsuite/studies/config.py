@@ -17,13 +17,14 @@ names; exit code 2), `extends:` and `--set` included.
 """
 
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from benchsuite.algorithms import validate_algorithm
 from benchsuite.config import Suite, _describe, _located, read_suite_file, validate_suite
 from benchsuite.errors import BadInput
+from benchsuite.studies.space import FloatParam, Param, apply, base_values, outside, suggest
 
 SUCCESS_METRICS = ("final_success", "success_auc")
 """The metrics a trial's intermediate reports (its running mean success) can stand for."""
@@ -31,53 +32,6 @@ SUCCESS_METRICS = ("final_success", "success_auc")
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
-
-
-class _Param(_Strict):
-    when: dict[str, Any] = Field(
-        default_factory=dict,
-        description="sampled only when these earlier params hold these values (or lists of them)",
-    )
-
-
-class FloatParam(_Param):
-    type: Literal["float"]
-    low: float
-    high: float
-    log: bool = False
-    step: float | None = Field(None, gt=0.0)
-
-    @model_validator(mode="after")
-    def _range(self) -> "FloatParam":
-        if self.low >= self.high:
-            raise ValueError(f"low ({self.low}) must be below high ({self.high})")
-        if self.log and (self.low <= 0.0 or self.step is not None):
-            raise ValueError("log: needs low > 0 and no step")
-        return self
-
-
-class IntParam(_Param):
-    type: Literal["int"]
-    low: int
-    high: int
-    log: bool = False
-    step: int = Field(1, ge=1)
-
-    @model_validator(mode="after")
-    def _range(self) -> "IntParam":
-        if self.low >= self.high:
-            raise ValueError(f"low ({self.low}) must be below high ({self.high})")
-        if self.log and (self.low <= 0 or self.step != 1):
-            raise ValueError("log: needs low > 0 and step 1")
-        return self
-
-
-class CategoricalParam(_Param):
-    type: Literal["categorical"]
-    choices: list[str | bool | int | float] = Field(min_length=1)
-
-
-Param = Annotated[FloatParam | IntParam | CategoricalParam, Field(discriminator="type")]
 
 
 class Objective(_Strict):
@@ -221,8 +175,6 @@ def _check_first_trials(suite: Suite, spec: StudySpec, path: Path, lines: dict) 
     """The trials enqueued up front must make valid algorithm configs, in the search space;
     and the space must be able to make one (a misspelt path never does)."""
     import optuna
-
-    from benchsuite.studies.space import apply, base_values, outside, suggest
 
     ((name, base),) = suite.algorithms.items()
     checks = [(("algorithms", name), base_values(spec.params, base))] if spec.enqueue_base else []

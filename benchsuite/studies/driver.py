@@ -25,8 +25,9 @@ import optuna
 from rich.console import Console
 
 from benchsuite.errors import BadInput
-from benchsuite.runner.execute import worker_init
-from benchsuite.runner.store import owner_gone, this_process
+from benchsuite.files import owner_gone, this_process
+from benchsuite.provenance import worker_init
+from benchsuite.runner.execute import RunOptions
 from benchsuite.studies.config import StudySpec, load_study
 from benchsuite.studies.space import base_values, grid, suggest
 from benchsuite.studies.trials import TrialRuns
@@ -36,24 +37,48 @@ OWNER = "worker"  # user attr of a running trial: {"host", "pid"}
 FAILURES_IN_A_ROW = 3  # a worker whose trials keep failing stops (exit code 1)
 
 
-def storage_for(name: str, results: Path, url: str | None):
-    """The study's storage: an Optuna storage object or URL, and how to name it to people."""
+def storage_for(name: str, results: Path, url: str | None, *, create: bool = True):
+    """The study's storage: an Optuna storage object or URL, and how to name it to people.
+    With create=False (reading only) a storage that holds no study is bad input, and nothing
+    is created: no folder, no SQLite file, no tables."""
     if url is None:
         path = results / "studies" / f"{name}.db"
-        path.parent.mkdir(parents=True, exist_ok=True)
+        if create:
+            path.parent.mkdir(parents=True, exist_ok=True)
         url = f"sqlite:///{path}"
     if url.startswith("journal:"):
         from optuna.storages.journal import JournalFileBackend
 
         path = Path(url.removeprefix("journal:"))
-        path.parent.mkdir(parents=True, exist_ok=True)
+        if create:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        elif not path.is_file():
+            raise BadInput(f"study {name}: no journal file at {path} (run the study first)")
         return optuna.storages.JournalStorage(JournalFileBackend(str(path))), url
     if "://" not in url:
         raise BadInput(
             f"--storage {url}: expected an SQLAlchemy URL (sqlite:///FILE, "
             "postgresql://USER:PASSWORD@HOST/DB) or journal:PATH"
         )
+    if not create:
+        _must_hold_studies(name, url)
     return url, url
+
+
+def _must_hold_studies(name: str, url: str) -> None:
+    """Optuna's RDB storage creates its file and tables when it opens: look first."""
+    import sqlalchemy
+
+    if url.startswith("sqlite:///") and not Path(url.removeprefix("sqlite:///")).is_file():
+        raise BadInput(f"study {name}: no storage at {url} (run the study first)")
+    with _storage_errors(name):
+        engine = sqlalchemy.create_engine(url)
+        try:
+            holds_studies = sqlalchemy.inspect(engine).has_table("studies")
+        finally:
+            engine.dispose()
+    if not holds_studies:
+        raise BadInput(f"study {name}: {url} holds no Optuna study (run the study first)")
 
 
 def make_sampler(spec: StudySpec, stream: tuple[int, ...] = ()) -> optuna.samplers.BaseSampler:
@@ -185,16 +210,16 @@ def work(
     total: int,
     deadline: float | None,
     command: list[str],
-    device: str = "cpu",
+    options: RunOptions = RunOptions(),
     worker: int = 0,
 ) -> int:
     """One worker: takes trials until the study holds `total` finished or running ones (or
-    the deadline passes), its runs' torch learners on `device`; returns how many of its
-    trials failed."""
+    the deadline passes), its runs executed with `options`; returns how many of its trials
+    failed."""
     console = Console()
     suite, spec, study, _ = prepare(path, overrides, results, url)
     study.sampler = make_sampler(spec, (worker, len(study.get_trials(deepcopy=False))))
-    trial_runs = TrialRuns(suite, spec, results / suite.name, command, device)
+    trial_runs = TrialRuns(suite, spec, results / suite.name, command, options)
     lock = results / "studies" / f"{suite.name}.lock"
     failed = in_a_row = 0
     while in_a_row < FAILURES_IN_A_ROW:
@@ -239,14 +264,14 @@ def run_study(
     n_trials: int | None,
     workers: int,
     command: list[str],
-    device: str = "cpu",
+    options: RunOptions = RunOptions(),
 ) -> tuple[optuna.Study, StudySpec, str, bool]:
     """Runs or resumes a study on `workers` processes: (study, spec, storage name, whether a
     trial failed)."""
     suite, spec, study, storage_name = prepare(path, overrides, results, url)
     total = n_trials or spec.n_trials
     deadline = time.time() + spec.timeout if spec.timeout else None
-    args = (path, overrides, results, url, total, deadline, command, device)
+    args = (path, overrides, results, url, total, deadline, command, options)
     if workers == 1:
         failed = work(*args) > 0
     else:

@@ -8,6 +8,7 @@ from pathlib import Path
 import optuna
 from rich.table import Table
 
+from benchsuite.files import replacing
 from benchsuite.studies.config import StudySpec
 
 State = optuna.trial.TrialState
@@ -110,8 +111,7 @@ def _save(plt, axes, path: Path, written: list[Path]) -> None:
     figure = (axes.flat[0] if hasattr(axes, "flat") else axes).figure
     figure.set_size_inches(max(figure.get_size_inches()[0], 6), 4.5)
     figure.tight_layout()
-    temporary = path.with_name(f".{path.name}.tmp.png")
-    figure.savefig(temporary, dpi=110)
-    temporary.replace(path)
+    with replacing(path) as temporary:
+        figure.savefig(temporary, dpi=110)
     plt.close(figure)
     written.append(path)

@@ -5,10 +5,60 @@ end points only when `ratio.mode` is scheduled)."""
 
 import copy
 import math
-from typing import Any
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from benchsuite.algorithms import validate_algorithm
-from benchsuite.studies.config import CategoricalParam, FloatParam, IntParam
+
+
+class _Param(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    when: dict[str, Any] = Field(
+        default_factory=dict,
+        description="sampled only when these earlier params hold these values (or lists of them)",
+    )
+
+
+class FloatParam(_Param):
+    type: Literal["float"]
+    low: float
+    high: float
+    log: bool = False
+    step: float | None = Field(None, gt=0.0)
+
+    @model_validator(mode="after")
+    def _range(self) -> "FloatParam":
+        if self.low >= self.high:
+            raise ValueError(f"low ({self.low}) must be below high ({self.high})")
+        if self.log and (self.low <= 0.0 or self.step is not None):
+            raise ValueError("log: needs low > 0 and no step")
+        return self
+
+
+class IntParam(_Param):
+    type: Literal["int"]
+    low: int
+    high: int
+    log: bool = False
+    step: int = Field(1, ge=1)
+
+    @model_validator(mode="after")
+    def _range(self) -> "IntParam":
+        if self.low >= self.high:
+            raise ValueError(f"low ({self.low}) must be below high ({self.high})")
+        if self.log and (self.low <= 0 or self.step != 1):
+            raise ValueError("log: needs low > 0 and step 1")
+        return self
+
+
+class CategoricalParam(_Param):
+    type: Literal["categorical"]
+    choices: list[str | bool | int | float] = Field(min_length=1)
+
+
+Param = Annotated[FloatParam | IntParam | CategoricalParam, Field(discriminator="type")]
 
 
 def active(param, chosen: dict[str, Any]) -> bool:

@@ -16,9 +16,15 @@ import numpy as np
 import optuna
 from rliable import metrics
 
-from benchsuite.runner.execute import RunInterrupted, RunPruned, execute_run, status_of
-from benchsuite.runner.plan import RunSpec, plan
-from benchsuite.runner.store import read_curve, read_json
+from benchsuite.files import read_curve, read_json
+from benchsuite.plan import RunSpec, plan
+from benchsuite.runner.execute import (
+    RunInterrupted,
+    RunOptions,
+    RunPruned,
+    execute_run,
+    status_of,
+)
 from benchsuite.studies.config import StudySpec
 from benchsuite.studies.space import apply
 
@@ -44,10 +50,15 @@ class TrialRuns:
     """Runs one trial's configuration through the suite runner and scores it."""
 
     def __init__(
-        self, suite, spec: StudySpec, results: Path, command: list[str], device: str = "cpu"
+        self,
+        suite,
+        spec: StudySpec,
+        results: Path,
+        command: list[str],
+        options: RunOptions = RunOptions(),
     ):
         self.suite, self.spec, self.results, self.command = suite, spec, results, command
-        self.device = device
+        self.options = options
         ((self.algorithm, self.base),) = suite.algorithms.items()
         budget = suite.budget
         self.points_per_run = len(range(0, budget.env_steps, budget.eval_every)) + 1
@@ -86,7 +97,7 @@ class TrialRuns:
                 self.command,
                 status,
                 on_evaluation=watch,
-                device=self.device,
+                options=self.options,
             )
             if summary["status"] != "claimed":
                 return summary

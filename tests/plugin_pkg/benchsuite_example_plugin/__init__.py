@@ -1,13 +1,21 @@
-"""An example benchsuite plugin: a 2-D point-mass reaching task, an algorithm and a human.
+"""An example benchsuite plugin: a 2-D point-mass reaching task, an algorithm that learns
+from a human's takeovers, and a human who takes over; each implements its interface
+(benchsuite.tasks.Task, benchsuite.algorithms.Algorithm, benchsuite.humans.Human) and a suite
+trains them with `benchsuite run` like the built-ins (tests/test_registry.py does).
 
 Everything here reaches benchsuite through entry points only (see pyproject.toml).
 """
 
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import gymnasium as gym
 import numpy as np
+import torch
+from pydantic import BaseModel, ConfigDict, Field
 
+from benchsuite.algorithms import Algorithm, AlgorithmConfig, TrainingSession
+from benchsuite.algorithms.base import CPU
+from benchsuite.humans import Human, HumanStep
 from benchsuite.tasks import Expert, Task
 
 EVAL_GOAL_SEED = 12_345
@@ -107,29 +115,83 @@ class PointReachTask(Task):
 POINT_REACH = PointReachTask()
 
 
-class ExampleAlgorithm:
-    """An example algorithm that always takes the human's action.
-
-    It learns nothing; it only shows how an algorithm plugin registers.
-    """
-
-    def __init__(self, task: Task, seed: int = 0):
-        self.task, self.seed = task, seed
-
-    def act(self, obs: np.ndarray, human_action: np.ndarray | None = None) -> np.ndarray:
-        if human_action is None:
-            raise ValueError("ExampleAlgorithm only copies the human")
-        return np.asarray(human_action, dtype=np.float32)
+class ExampleAlgorithmConfig(AlgorithmConfig):
+    algo: Literal["example-algorithm"] = "example-algorithm"
+    refit_every: int = Field(50, ge=1, description="env steps between least-squares refits")
+    ridge: float = Field(1e-3, ge=0.0, description="L2 penalty of the least-squares fit")
 
 
-class ExampleHuman:
-    """An example human who follows the task's expert at every step.
+class ExampleAlgorithm(Algorithm):
+    """A linear policy fitted by ridge regression to the human's actions in its takeovers:
+    HG-DAgger's data rule with the smallest learner."""
 
-    It never hesitates and never errs; it only shows how a human plugin registers.
-    """
+    Config = ExampleAlgorithmConfig
 
-    def __init__(self, task: Task, seed: int = 0):
-        self.expert = task.make_expert()
+    def __init__(self, config, observation_space, action_space, seed, device=CPU):
+        super().__init__(config, observation_space, action_space, seed, device)
+        self.weights = np.zeros((observation_space.shape[0] + 1, action_space.shape[0]))
+        self.inputs: list[np.ndarray] = []
+        self.targets: list[np.ndarray] = []
+
+    def learn(self, session: TrainingSession) -> None:
+        while session.running:
+            step = session.step(self.act(session.obs))
+            if step.info["takeover"]:  # the human's action, where it stepped in
+                self.inputs.append(_features(step.obs))
+                self.targets.append(step.info["behavior_action"])
+            if session.env_steps % self.config.refit_every == 0 and self.inputs:
+                with session.timing("updates"):
+                    self._fit()
+                session.log(rows=float(len(self.inputs)))
+
+    def _fit(self) -> None:
+        x, y = np.array(self.inputs), np.array(self.targets)
+        gram = x.T @ x + self.config.ridge * np.eye(x.shape[1])
+        self.weights = np.linalg.solve(gram, x.T @ y)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        return self.expert(obs)
+        low, high = self.action_space.low, self.action_space.high
+        return np.clip(_features(obs) @ self.weights, low, high).astype(np.float32)
+
+    def policy_state(self) -> dict:
+        return {"weights": torch.from_numpy(self.weights.copy())}
+
+    def load_policy_state(self, state: dict) -> None:
+        self.weights = state["weights"].numpy()
+
+
+def _features(obs: np.ndarray) -> np.ndarray:
+    return np.append(np.asarray(obs, dtype=float), 1.0)
+
+
+class ExampleHumanConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    model: Literal["example-human"] = "example-human"
+    kappa: float = Field(0.0, ge=0.0, le=1.0, description="probability of missing a bad proposal")
+
+
+class ExampleHuman(Human):
+    """A human who steps in, with the task's expert action, whenever the proposal points away
+    from the expert's direction (and misses that with probability kappa)."""
+
+    Config = ExampleHumanConfig
+
+    def __init__(self, config: ExampleHumanConfig, task: Task, seed: int):
+        self.config = config
+        self.expert = task.make_expert()
+        self.rng = np.random.default_rng([seed, 1])
+
+    def reset(self) -> None:
+        pass
+
+    def violates(self, obs: np.ndarray, action: np.ndarray) -> bool:
+        return float(np.dot(action, self.expert(obs))) <= 0.0
+
+    def step(self, obs: np.ndarray, proposal: np.ndarray | None) -> HumanStep:
+        action = self.expert(obs)
+        if proposal is None:  # a demonstration
+            return HumanStep(True, False, False, action, False, False)
+        violation = self.violates(obs, proposal)
+        takeover = violation and self.rng.random() >= self.config.kappa
+        return HumanStep(takeover, True, takeover, action if takeover else None, violation, False)

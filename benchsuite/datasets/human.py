@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from benchsuite.datasets.store import NAME_PATTERN, dataset_id, read_dataset, verified_hash
 from benchsuite.errors import BadInput
+from benchsuite.humans.base import Human
 from benchsuite.humans.simulated import SimulatedHuman, SimulatedHumanConfig
 from benchsuite.registry import HUMANS
 from benchsuite.tasks import Task
@@ -37,7 +38,7 @@ class RecordedHumanConfig(BaseModel):
 
 
 @HUMANS.register("dataset")
-class RecordedHuman:
+class RecordedHuman(Human):
     """A shared dataset of human interventions (Minari), optionally with a simulated human
     continuing online."""
 
@@ -65,6 +66,14 @@ class RecordedHuman:
             )
         online = config.online and SimulatedHuman.resolve(config.online, task)
         return config.model_copy(update={"content_hash": actual, "online": online})
+
+    @classmethod
+    def dataset(cls, spec: dict) -> str | None:
+        return spec["dataset"]
+
+    @classmethod
+    def simulated_specs(cls, spec: dict) -> list[tuple[tuple[str, ...], dict]]:
+        return [(("online",), spec["online"])] if spec.get("online") else []
 
     @property
     def acts_online(self) -> bool:

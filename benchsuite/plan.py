@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 from benchsuite import __version__
 from benchsuite.algorithms import algorithm_class, validate_algorithm
+from benchsuite.budget import Budget
 from benchsuite.config import Suite
-from benchsuite.registry import HUMANS
-from benchsuite.training import Budget
+from benchsuite.humans import human_class
 
 
 @dataclass(frozen=True)
@@ -63,11 +63,8 @@ class RunSpec:
 def _full_human(spec: dict, task: str) -> dict:
     """The human's full config on `task`, with what its runs depend on beyond the suite's
     words (a recorded human adds its dataset's content hash: `resolve`)."""
-    cls = HUMANS.get(spec.get("model", "simulated"))
-    config = cls.Config.model_validate(spec)
-    if hasattr(cls, "resolve"):
-        config = cls.resolve(config, task)
-    return config.model_dump(mode="json")
+    cls = human_class(spec)
+    return cls.resolve(cls.Config.model_validate(spec), task).model_dump(mode="json")
 
 
 def plan(suite: Suite) -> list[RunSpec]:

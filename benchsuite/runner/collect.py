@@ -12,6 +12,7 @@ from pathlib import Path
 
 from benchsuite import __version__
 from benchsuite.algorithms import algorithm_class, validate_algorithm
+from benchsuite.budget import Budget
 from benchsuite.datasets.recipe import DatasetRecipe
 from benchsuite.datasets.store import (
     Recording,
@@ -22,12 +23,13 @@ from benchsuite.datasets.store import (
     write_dataset,
 )
 from benchsuite.errors import BadInput
+from benchsuite.files import Claim
+from benchsuite.humans import human_class
 from benchsuite.humans.simulated import SimulatedHuman
+from benchsuite.provenance import package_versions
 from benchsuite.registry import TASKS
-from benchsuite.runner.execute import package_versions
-from benchsuite.runner.store import Claim
 from benchsuite.tasks import env_spec
-from benchsuite.training import Budget, train
+from benchsuite.training import train
 
 WAIT_FOR_CLAIM_S = 2.0
 
@@ -114,9 +116,7 @@ def _collect(task_name: str, name: str, made: dict, root, force, on_progress) ->
 
 def needed(suite) -> list[tuple[str, str]]:
     """(task, dataset name) of every dataset the suite's recorded humans read."""
-    names = sorted(
-        {spec["dataset"] for spec in suite.humans.values() if spec.get("model") == "dataset"}
-    )
+    names = sorted({human_class(spec).dataset(spec) for spec in suite.humans.values()} - {None})
     return [(task, name) for task in suite.tasks for name in names]
 
 
@@ -158,7 +158,7 @@ def collect_missing(
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from multiprocessing import get_context
 
-    from benchsuite.runner.execute import worker_init
+    from benchsuite.provenance import worker_init
 
     budget = Budget(**suite.budget.model_dump())
     errors = []
