@@ -1,20 +1,38 @@
-"""A run's budget: its env steps, evaluation schedule, horizon and human steps, as suites,
-runs, datasets and the command line give it."""
+"""A run's budget: its env steps, its evaluation schedule, its horizon and its human's steps.
+One model for every door: a suite's `budget:`, a run's spec, a dataset's metadata and the
+flags of `benchsuite train` and `collect`, which are generated from its fields."""
 
-import dataclasses
-from dataclasses import dataclass
+from pydantic import BaseModel, ConfigDict, Field
 
 
-@dataclass(frozen=True)
-class Budget:
-    env_steps: int = 10_000
-    eval_every: int = 2_000
-    eval_episodes: int = 10
-    horizon: int | None = None  # None: the task's default (500 on Meta-World)
-    end_on_success: bool | None = None  # training episodes end at their first success;
-    # None: the algorithm's default (`for_algorithm`)
-    human_steps: int | None = None  # cap on human-controlled steps (None: no cap)
-    eval_until_success: bool = False  # evaluation episodes end at their first success
+class Budget(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    env_steps: int = Field(gt=0, description="environment steps of training per run")
+    eval_every: int = Field(gt=0, description="env steps between evaluation points")
+    eval_episodes: int = Field(10, gt=0, description="fixed evaluation goals, agent alone")
+    human_steps: int | None = Field(None, gt=0, description="cap on human-controlled steps")
+    horizon: int | None = Field(None, gt=0, description="episode length; null: the task's")
+    end_on_success: bool | None = Field(
+        None,
+        description="training episodes end at their first success; null: on for the algorithms "
+        "that learn from a human, off for td3 and the expert",
+    )
+    eval_until_success: bool = Field(
+        False,
+        description="evaluation episodes end at their first success: the same success, the "
+        "return up to it (the default plays the full horizon, the paper's return)",
+    )
+
+    def evaluates_at(self, env_steps: int) -> bool:
+        """Whether the policy is evaluated before the step that starts at `env_steps` (and
+        once more at the end of the run)."""
+        return env_steps % self.eval_every == 0
+
+    def evaluation_points(self) -> int:
+        """How many points a finished run's curve has: every `eval_every` steps from 0, and
+        the end."""
+        return len(range(0, self.env_steps, self.eval_every)) + 1
 
     def for_algorithm(self, uses_human: bool) -> "Budget":
         """The budget with `end_on_success` decided: unset, it is on for the algorithms that
@@ -23,7 +41,7 @@ class Budget:
         stays solved; the expert does not learn)."""
         if self.end_on_success is not None:
             return self
-        return dataclasses.replace(self, end_on_success=uses_human)
+        return self.model_copy(update={"end_on_success": uses_human})
 
     def recorded(self) -> dict:
         """The budget as a run's spec (and hash) and a dataset's metadata hold it. A key added
@@ -31,7 +49,7 @@ class Budget:
         before it still matches (the same run ids, the same dataset recipes)."""
         return {
             key: value
-            for key, value in dataclasses.asdict(self).items()
+            for key, value in self.model_dump().items()
             if ADDED_LATER.get(key, object()) != value
         }
 

@@ -17,6 +17,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
+from benchsuite.budget import Budget
 from benchsuite.devices import DEVICES, resolve_device
 from benchsuite.errors import BadInput, UnknownName
 from benchsuite.humans import make_human
@@ -28,7 +29,7 @@ console = Console()
 errors = Console(stderr=True, soft_wrap=True)  # messages stay one line per problem
 
 
-def _summary(obj) -> str:
+def _entry_summary(obj) -> str:
     """A task's own description, or the first paragraph of a class's docstring, whole."""
     if not isinstance(obj, type) and callable(getattr(obj, "describe", None)):
         return obj.describe()
@@ -44,7 +45,11 @@ def cmd_list(args: argparse.Namespace) -> int:
         return _show_entry(args.name, args.json)
     listing = {
         registry.kind + "s": [
-            {"name": name, "origin": registry.origin(name), "summary": _summary(registry.get(name))}
+            {
+                "name": name,
+                "origin": registry.origin(name),
+                "summary": _entry_summary(registry.get(name)),
+            }
             for name in registry.names()
         ]
         for registry in REGISTRIES
@@ -73,7 +78,7 @@ def _show_entry(name: str, as_json: bool) -> int:
     for registry in found:
         obj = registry.get(name)
         entry = {"kind": registry.kind, "name": name, "origin": registry.origin(name)}
-        entry["summary"] = _summary(obj)
+        entry["summary"] = _entry_summary(obj)
         if hasattr(obj, "Config"):
             entry["fields"] = config_fields(obj.Config)
         else:
@@ -333,7 +338,6 @@ def _mapping(text: str, flag: str) -> dict:
 
 def cmd_train(args: argparse.Namespace) -> int:
     from benchsuite.algorithms import validate_algorithm
-    from benchsuite.budget import Budget
     from benchsuite.training import train
 
     task = TASKS.get(args.task)
@@ -341,17 +345,13 @@ def cmd_train(args: argparse.Namespace) -> int:
     human = _mapping(args.human, "--human") if args.human else {}
     validate_algorithm(algorithm, "--algorithm")
     make_human(human, task, args.seed)  # validates before training
-    budget = Budget(
-        args.env_steps, args.eval_every, args.eval_episodes, args.horizon, args.end_on_success
-    )
+    budget = _budget(args)
     device = resolve_device(args.device)
     with console.status(
         f"training {algorithm['algo']} on {task.name}, seed {args.seed}, on {device}"
     ):
         model, result = train(task, algorithm, human, budget, args.seed, device=device)
     if args.save:
-        from pathlib import Path
-
         console.print(f"policy saved to {model.save(Path(args.save))}")
     report = {
         "task": task.name,
@@ -371,7 +371,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         return 0
     table = Table(
         title=f"{algorithm['algo']} on {task.name}, seed {args.seed}: evaluation curve "
-        f"({args.eval_episodes} fixed goals, agent alone)"
+        f"({budget.eval_episodes} fixed goals, agent alone)"
     )
     columns = [key for key in result.curve[0] if key != "train_s"]
     for column in columns:
@@ -661,7 +661,6 @@ def _ensure_datasets(suite, workers: int) -> bool:
 def cmd_collect(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
-    from benchsuite.budget import Budget
     from benchsuite.datasets.quality import quality
     from benchsuite.datasets.recipe import DatasetRecipe
     from benchsuite.datasets.store import datasets_root
@@ -669,19 +668,17 @@ def cmd_collect(args: argparse.Namespace) -> int:
     from benchsuite.runner.collect import collect
 
     task = TASKS.get(args.task)
+    budget = _budget(args)
     recipe = {
         "algorithm": _mapping(args.algorithm, "--algorithm"),
         "human": _mapping(args.human, "--human") if args.human else {},
-        "env_steps": args.env_steps,
+        "env_steps": budget.env_steps,
         "seed": args.seed,
     }
     try:
         recipe = DatasetRecipe.model_validate(recipe)
     except ValidationError as error:
         raise from_validation_error(error, "collect") from None
-    budget = Budget(
-        args.env_steps, args.eval_every, args.eval_episodes, args.horizon, args.end_on_success
-    )
     root = datasets_root(args.results)
     with console.status(f"collecting {args.name} on {task.name}: {recipe.algorithm['algo']}"):
         recording = collect(task.name, args.name, recipe, budget, root, args.force)
@@ -1031,20 +1028,29 @@ def _horizon_flag(parser: argparse.ArgumentParser) -> None:
     )
 
 
+COMMAND_BUDGET = {"env_steps": 10_000, "eval_every": 2_000}
+"""What `train` and `collect` take for the budget keys that a suite must give."""
+
+
 def _budget_flags(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--env-steps", type=_positive_int, default=10_000, help="training steps in the env"
-    )
-    parser.add_argument(
-        "--eval-every", type=_positive_int, default=2_000, help="env steps between evaluations"
-    )
-    parser.add_argument(
-        "--eval-episodes",
-        type=_positive_int,
-        default=10,
-        help="episodes per evaluation, one per fixed goal",
-    )
-    _horizon_flag(parser)
+    """One flag per key of the budget, with its meaning and default from the model."""
+    for key, field in Budget.model_fields.items():
+        flag = "--" + key.replace("_", "-")
+        default = COMMAND_BUDGET.get(key, field.default)
+        if bool in (field.annotation, *typing.get_args(field.annotation)):
+            shown = "" if default is None else f" (default: {'on' if default else 'off'})"
+            parser.add_argument(
+                flag, action=argparse.BooleanOptionalAction, help=field.description + shown
+            )
+        else:
+            shown = "" if default is None else f" (default: {default})"
+            parser.add_argument(flag, type=_positive_int, help=field.description + shown)
+
+
+def _budget(args: argparse.Namespace) -> Budget:
+    """The budget of the command's flags: those given, COMMAND_BUDGET, the model's defaults."""
+    given = {key: getattr(args, key) for key in Budget.model_fields}
+    return Budget(**{**COMMAND_BUDGET, **{k: v for k, v in given.items() if v is not None}})
 
 
 def _device_flag(parser: argparse.ArgumentParser) -> None:
@@ -1199,12 +1205,6 @@ def build_parser() -> argparse.ArgumentParser:
         "--human", help="a mapping, e.g. '{epsilon: 0.05, kappa: 0.1}' (default: a perfect one)"
     )
     _budget_flags(training)
-    training.add_argument(
-        "--end-on-success",
-        action=argparse.BooleanOptionalAction,
-        help="training episodes end at their first success (default: on for the algorithms "
-        "that learn from a human, off for td3)",
-    )
     _seed_flag(training)
     training.add_argument("--save", metavar="PATH", help="write the final policy to this path")
     _device_flag(training)
@@ -1285,11 +1285,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="a simulated human, e.g. '{epsilon: 0.05, kappa: 0.1}' (default: a perfect one)",
     )
     _budget_flags(collect)
-    collect.add_argument(
-        "--end-on-success",
-        action=argparse.BooleanOptionalAction,
-        help="training episodes end at their first success (default: on)",
-    )
     _seed_flag(collect)
     _results_flag(collect, "datasets go to RESULTS/datasets")
     collect.add_argument("--force", action="store_true", help="replace an existing dataset")

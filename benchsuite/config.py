@@ -44,6 +44,7 @@ from pydantic import (
 
 from benchsuite.algorithms import algorithm_class
 from benchsuite.algorithms.base import Algorithm
+from benchsuite.budget import Budget
 from benchsuite.datasets.recipe import DatasetRecipe
 from benchsuite.datasets.store import NAME_PATTERN
 from benchsuite.errors import BadInput, UnknownName
@@ -63,26 +64,6 @@ def _known_task(name: str) -> str:
 
 
 TaskName = Annotated[str, AfterValidator(_known_task)]
-
-
-class SuiteBudget(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-    env_steps: int = Field(gt=0, description="environment steps of training per run")
-    eval_every: int = Field(gt=0, description="env steps between evaluation points")
-    eval_episodes: int = Field(10, gt=0, description="fixed evaluation goals, agent alone")
-    human_steps: int | None = Field(None, gt=0, description="cap on human-controlled steps")
-    horizon: int | None = Field(None, gt=0, description="episode length; null: the task's")
-    end_on_success: bool | None = Field(
-        None,
-        description="training episodes end at their first success; null: on for the algorithms "
-        "that learn from a human, off for td3 and the expert",
-    )
-    eval_until_success: bool = Field(
-        False,
-        description="evaluation episodes end at their first success: the same success, the "
-        "return up to it (the default plays the full horizon, the paper's return)",
-    )
 
 
 class SeedRounds(BaseModel):
@@ -177,7 +158,7 @@ class Suite(BaseModel):
         | Annotated[SeedRounds, Tag("rounds")],
         Discriminator(_seeds_kind),
     ]
-    budget: SuiteBudget
+    budget: Budget
     tasks: list[TaskName] = Field(min_length=1)
     humans: dict[str, dict[str, Any]] = Field(default_factory=dict)
     algorithms: dict[str, dict[str, Any]] = Field(min_length=1)

@@ -127,6 +127,10 @@ def read_json_lines(path: Path) -> list[dict]:
     return records
 
 
+CLAIM_POLL_S = 2.0
+"""How often a process that waits for another one's claim looks again (seconds)."""
+
+
 class Claim:
     """A run's claim file, created exclusively: two `run` commands on one results folder
     train each run once between them. A claim whose process is gone (killed, even by

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 from benchsuite import __version__
 from benchsuite.algorithms import algorithm_class, validate_algorithm
-from benchsuite.budget import Budget
 from benchsuite.config import Suite
 from benchsuite.humans import human_class
 
@@ -68,7 +67,7 @@ def _full_human(spec: dict, task: str) -> dict:
 
 
 def plan(suite: Suite) -> list[RunSpec]:
-    budget = Budget(**suite.budget.model_dump())
+    budget = suite.budget
     runs = []
     for task in suite.tasks:
         for name, spec in suite.algorithms.items():

@@ -157,7 +157,7 @@ class Session:
         """One env step with the agent's proposal (None: the human in full control, for
         demonstrations). Resets at an episode's end. The policy is evaluated when a step
         begins on an `eval_every` boundary, so that it has learned from the step before."""
-        if self.env_steps % self.budget.eval_every == 0:
+        if self.budget.evaluates_at(self.env_steps):
             self._evaluate()
         if self.on_progress is not None and self.env_steps % 250 == 0:
             self.on_progress(self.env_steps, self.curve[-1]["success"] if self.curve else None)

@@ -45,7 +45,7 @@ def root(tmp_path_factory):
 def test_a_recipe_records_the_rule_its_human_uses_on_the_task():
     """A human that names no rule records the task's: the datasets made before rules had a
     per-task default (rule: direction) still match their recipes, with the same hashes."""
-    made = made_by(DatasetRecipe(), Budget(), "reach-v3")
+    made = made_by(DatasetRecipe(), Budget(env_steps=10_000, eval_every=2_000), "reach-v3")
     assert made["human"] == SimulatedHumanConfig(rule="direction").model_dump(mode="json")
 
 

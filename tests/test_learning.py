@@ -57,7 +57,13 @@ def default_pvp_curves() -> dict[int, list[dict]]:
     budget (10,000 env steps, training episodes ending at their first success), the bench's
     imperfect human, on reach-v3: the curve of each seed."""
     return {
-        seed: train(TASKS.get(REACH), {"algo": "pvp"}, IMPERFECT, Budget(), seed)[1].curve
+        seed: train(
+            TASKS.get(REACH),
+            {"algo": "pvp"},
+            IMPERFECT,
+            Budget(env_steps=10_000, eval_every=2_000),
+            seed,
+        )[1].curve
         for seed in (0, 1)
     }
 
@@ -86,7 +92,9 @@ def test_the_shipped_pvp_learns_reach_while_the_human_steps_back():
     least 0.5 and the human's share in the last fifth at most half that of the first."""
     shipped = load_suite(SUITES / "bench.yaml").algorithms["pvp"]
     assert shipped["form"] == "pvp4real"
-    _, result = train(TASKS.get(REACH), shipped, IMPERFECT, Budget(), seed=0)
+    _, result = train(
+        TASKS.get(REACH), shipped, IMPERFECT, Budget(env_steps=10_000, eval_every=2_000), seed=0
+    )
     curve = result.curve
     first_fifth, last_fifth = curve[1]["intervention_rate"], curve[-1]["intervention_rate"]
     assert last_fifth <= first_fifth / 2, curve

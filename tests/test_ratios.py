@@ -17,7 +17,6 @@ from benchsuite.algorithms.ratios import (
     Ratio,
     RatioConfig,
     ScheduledRatio,
-    human_share,
     scheduled,
 )
 from benchsuite.errors import BadInput
@@ -177,12 +176,6 @@ def test_proxy_gap_smooths_the_gap_and_moves_toward_min_as_it_grows():
     for _ in range(30):  # the gap closes: back toward max
         ratio.observe_update(0.0, 0.5)
     assert ratio.value(0.0) == 4.0
-
-
-def test_human_share():
-    assert human_share(1.0) == 0.5
-    assert human_share(2.0) == pytest.approx(2 / 3)
-    assert human_share(4.0) == pytest.approx(0.8)
 
 
 # --------------------------------------------------------------------------- config errors

@@ -30,7 +30,7 @@ import torch
 from pydantic import Field
 
 from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig, TrainingSession
-from benchsuite.algorithms.networks import mlp_policy
+from benchsuite.algorithms.networks import act_with, mlp_policy
 from benchsuite.registry import ALGORITHMS
 
 DEMO, INTERVENTION, PRE_INTERVENTION, ROLLOUT = range(4)
@@ -130,9 +130,7 @@ class ImitationLearner(Algorithm):
         self.fitted_rows = 0  # rows of the dataset at the last fit
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            obs = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
-            return self.policy(obs.unsqueeze(0))[0].cpu().numpy()
+        return act_with(self.policy, obs, self.device)
 
     def row_weights(self, labels: np.ndarray) -> np.ndarray:
         """Per-row loss weight; rows of weight 0 are left out."""

@@ -47,7 +47,7 @@ from pydantic import Field, model_validator
 
 from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig, TrainingSession
 from benchsuite.algorithms.buffers import ReplayBuffer
-from benchsuite.algorithms.networks import TwinCritic, mlp_policy
+from benchsuite.algorithms.networks import TwinCritic, act_with, mlp_policy
 from benchsuite.algorithms.ratios import FixedRatio, Ratio, RatioConfig
 from benchsuite.registry import ALGORITHMS
 
@@ -147,9 +147,7 @@ class PVP(Algorithm):
         self._stats = torch.full((config.log_every, len(LOG_FIELDS)), float("nan"), device=device)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            obs = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
-            return self.actor(obs.unsqueeze(0))[0].cpu().numpy()
+        return act_with(self.actor, obs, self.device)
 
     def curve_extras(self) -> dict:
         return {"ratio": self.ratio_now}

@@ -119,8 +119,3 @@ class Ratio:
     @property
     def needs_q_values(self) -> bool:
         return isinstance(self.config, AdaptiveRatio) and self.config.rule == "proxy_gap"
-
-
-def human_share(ratio: float) -> float:
-    """The share of human data a ratio asks for: r / (1 + r)."""
-    return ratio / (1.0 + ratio)

@@ -6,7 +6,6 @@ recorded humans need and that are missing, before it plans (a run's hash covers 
 content hash). A recipe collected twice on one machine gives the same content hash.
 """
 
-import dataclasses
 import time
 from pathlib import Path
 
@@ -23,15 +22,13 @@ from benchsuite.datasets.store import (
     write_dataset,
 )
 from benchsuite.errors import BadInput
-from benchsuite.files import Claim
+from benchsuite.files import CLAIM_POLL_S, Claim
 from benchsuite.humans import human_class
 from benchsuite.humans.simulated import SimulatedHuman
 from benchsuite.provenance import package_versions
 from benchsuite.registry import TASKS
 from benchsuite.tasks import env_spec
 from benchsuite.training import train
-
-WAIT_FOR_CLAIM_S = 2.0
 
 
 def collect(
@@ -51,7 +48,7 @@ def collect(
     made = made_by(recipe, budget, task_name)  # bad input is reported before anything else
     claim = Claim(root / ".claims" / identifier)
     while not claim.acquire():
-        time.sleep(WAIT_FOR_CLAIM_S)
+        time.sleep(CLAIM_POLL_S)
     try:
         if dataset_dir(identifier, root).exists() and not force:
             if exist_ok:
@@ -70,7 +67,7 @@ def made_by(recipe: DatasetRecipe, budget: Budget, task: str) -> dict:
     if not algorithm_class(algorithm).uses_human:
         raise BadInput(f"algorithm {algorithm['algo']} uses no human: nothing to collect")
     if recipe.env_steps is not None:
-        budget = dataclasses.replace(budget, env_steps=recipe.env_steps)
+        budget = budget.model_copy(update={"env_steps": recipe.env_steps})
     budget = budget.for_algorithm(uses_human=True)
     return {
         "algorithm": algorithm,
@@ -125,7 +122,7 @@ def missing(suite, root: Path) -> list[tuple[str, str]]:
     and for an existing one that the suite's recipe would not make (another recipe under the
     same name and version)."""
     absent = []
-    budget = Budget(**suite.budget.model_dump())
+    budget = suite.budget
     for task, name in needed(suite):
         identifier = dataset_id(task, name)
         if not dataset_dir(identifier, root).exists():
@@ -160,7 +157,7 @@ def collect_missing(
 
     from benchsuite.provenance import worker_init
 
-    budget = Budget(**suite.budget.model_dump())
+    budget = suite.budget
     errors = []
     with ProcessPoolExecutor(
         min(workers, len(absent)), mp_context=get_context("spawn"), initializer=worker_init

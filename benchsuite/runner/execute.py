@@ -164,7 +164,7 @@ def execute_run(
         if options.tensorboard:
             write_events(run_dir, result.curve, result.train_log)
         model.save(run_dir / "model")
-        summary = _summary(spec, "done", result=result)
+        summary = _run_summary(spec, "done", result=result)
     except RunInterrupted:
         claim.release()
         raise
@@ -172,11 +172,11 @@ def execute_run(
         write_csv(run_dir / "curve.csv", stop.curve)
         if options.tensorboard:
             write_events(run_dir, stop.curve, [])
-        summary = _summary(spec, "pruned")
+        summary = _run_summary(spec, "pruned")
         summary.update(env_steps=stop.curve[-1]["env_steps"], wall_s=time.time() - start)
     except Exception as error:
         (run_dir / "error.txt").write_text(traceback.format_exc())
-        summary = _summary(spec, "failed", error=f"{type(error).__name__}: {error}")
+        summary = _run_summary(spec, "failed", error=f"{type(error).__name__}: {error}")
         summary["wall_s"] = time.time() - start
     write_json(run_dir / "summary.json", summary)
     claim.release()
@@ -189,7 +189,7 @@ def _reporter(queue, run_id: str) -> Callable | None:
     return lambda env_steps, success: queue.put((run_id, env_steps, success))
 
 
-def _summary(spec: dict, status: str, result=None, error: str | None = None) -> dict:
+def _run_summary(spec: dict, status: str, result=None, error: str | None = None) -> dict:
     summary = {
         "run_id": spec["run_id"],
         "suite": spec["suite"],

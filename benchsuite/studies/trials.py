@@ -16,7 +16,7 @@ import numpy as np
 import optuna
 from rliable import metrics
 
-from benchsuite.files import read_curve, read_json
+from benchsuite.files import CLAIM_POLL_S, read_curve, read_json
 from benchsuite.plan import RunSpec, plan
 from benchsuite.runner.execute import (
     RunInterrupted,
@@ -27,8 +27,6 @@ from benchsuite.runner.execute import (
 )
 from benchsuite.studies.config import StudySpec
 from benchsuite.studies.space import apply
-
-WAIT_FOR_CLAIM_S = 2.0
 
 
 class TrialFailed(RuntimeError):
@@ -60,8 +58,7 @@ class TrialRuns:
         self.suite, self.spec, self.results, self.command = suite, spec, results, command
         self.options = options
         ((self.algorithm, self.base),) = suite.algorithms.items()
-        budget = suite.budget
-        self.points_per_run = len(range(0, budget.env_steps, budget.eval_every)) + 1
+        self.points_per_run = suite.budget.evaluation_points()
 
     def runs(self, chosen: dict) -> list[RunSpec]:
         algorithms = {label(self.algorithm, chosen): apply(self.base, chosen)}
@@ -73,7 +70,7 @@ class TrialRuns:
         finished: list[dict] = []
         for index, run in enumerate(runs):
             watch = _Watch(trial, self, index, finished) if self.spec.prunes else None
-            summary = self._summary(run, watch)
+            summary = self._finished_summary(run, watch)
             if summary["status"] == "pruned":
                 raise optuna.TrialPruned(f"{run.run_id} {summary['status']}")
             if summary["status"] != "done":
@@ -81,7 +78,7 @@ class TrialRuns:
             finished.append(summary)
         return [self.score(objective.metric, finished) for objective in self.spec.objectives]
 
-    def _summary(self, run: RunSpec, watch) -> dict:
+    def _finished_summary(self, run: RunSpec, watch) -> dict:
         """The run's summary: read back when it has one, else trained here (or, while another
         process trains it, waited for)."""
         run_dir = self.results / run.run_id
@@ -101,7 +98,7 @@ class TrialRuns:
             )
             if summary["status"] != "claimed":
                 return summary
-            time.sleep(WAIT_FOR_CLAIM_S)
+            time.sleep(CLAIM_POLL_S)
 
     def score(self, metric: str, summaries: list[dict]) -> float:
         if metric == "final_success":  # the trimmed mean over all runs, as the leaderboard's

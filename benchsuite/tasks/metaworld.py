@@ -79,11 +79,6 @@ class MetaWorldEnv(gym.Env):
         """The goal (Meta-World's random vector) of the current episode."""
         return np.array(self._sim._last_rand_vec)
 
-    @property
-    def sim(self):
-        """The underlying Meta-World env (MuJoCo model and data), for rules that look ahead."""
-        return self._sim
-
     def close(self):
         self._sim.close()
 
