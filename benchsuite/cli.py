@@ -1093,10 +1093,18 @@ def _human_flags(parser: argparse.ArgumentParser) -> None:
 
 
 def _mapping_argument(text: str) -> dict:
+    """A nested config of the human given as a YAML mapping, e.g. '{rate: 0.02}'."""
+    import yaml
+
     try:
-        return _mapping(text, "the value")
-    except BadInput as error:  # argparse names the flag and exits 2
-        raise argparse.ArgumentTypeError(str(error)) from None
+        value = yaml.safe_load(text)
+    except yaml.YAMLError:
+        value = None
+    if not isinstance(value, dict):  # argparse names the flag and exits 2
+        raise argparse.ArgumentTypeError(
+            f"expected a YAML mapping like '{{rate: 0.02}}', got {text!r}"
+        )
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
