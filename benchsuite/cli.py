@@ -659,12 +659,10 @@ def _ensure_datasets(suite, workers: int) -> bool:
 
 
 def cmd_collect(args: argparse.Namespace) -> int:
-    from pydantic import ValidationError
-
     from benchsuite.datasets.quality import quality
     from benchsuite.datasets.recipe import DatasetRecipe
     from benchsuite.datasets.store import datasets_root
-    from benchsuite.errors import from_validation_error
+    from benchsuite.located import validate
     from benchsuite.runner.collect import collect
 
     task = TASKS.get(args.task)
@@ -675,10 +673,7 @@ def cmd_collect(args: argparse.Namespace) -> int:
         "env_steps": budget.env_steps,
         "seed": args.seed,
     }
-    try:
-        recipe = DatasetRecipe.model_validate(recipe)
-    except ValidationError as error:
-        raise from_validation_error(error, "collect") from None
+    recipe = validate(DatasetRecipe, recipe, "collect")
     root = datasets_root(args.results)
     with console.status(f"collecting {args.name} on {task.name}: {recipe.algorithm['algo']}"):
         recording = collect(task.name, args.name, recipe, budget, root, args.force)

@@ -1,5 +1,6 @@
-"""Suites: the YAML schema as pydantic models, loading with `extends:` and `--set` overrides,
-and errors that name the file, the line, the field path, what was expected and close names.
+"""Suites: the YAML schema as pydantic models and the checks across its sections; read with
+`extends:` and `--set` overrides, and their errors named by file, line, field path, what was
+expected and close names, through benchsuite.located.
 
     name: smoke                       # results go to <results>/<name>/
     description: one line
@@ -23,11 +24,9 @@ problem found.
 """
 
 import difflib
-import typing
 from pathlib import Path
 from typing import Annotated, Any
 
-import yaml
 from pydantic import (
     AfterValidator,
     BaseModel,
@@ -50,6 +49,7 @@ from benchsuite.datasets.store import NAME_PATTERN
 from benchsuite.errors import BadInput, UnknownName
 from benchsuite.humans import human_class
 from benchsuite.humans.simulated import SimulatedHumanConfig, with_task_rule
+from benchsuite.located import Lines, describe, dotted, locate, problems_of, read_yaml
 from benchsuite.registry import TASKS
 
 
@@ -208,30 +208,17 @@ class Suite(BaseModel):
 
 def load_suite(path: Path | str, overrides: list[str] = ()) -> Suite:
     """Reads, merges (`extends:`), overrides (`--set KEY=VALUE`) and validates a suite."""
-    data, lines = read_suite_file(Path(path), overrides)
+    data, lines = read_yaml(Path(path), overrides)
     return validate_suite(data, Path(path), lines)
 
 
-def read_suite_file(path: Path, overrides: list[str] = ()) -> tuple[dict, dict[tuple, str]]:
-    """The file's data with its `extends:` base merged in and the overrides applied, and
-    where each key path is written ('FILE:LINE', or '--set KEY=VALUE')."""
-    data, lines = _read_with_extends(path)
-    for override in overrides:
-        key, value = _parse_override(override)
-        _set_path(data, key, value)
-        for located in [loc for loc in lines if loc[: len(key)] == tuple(key)]:
-            del lines[located]  # the file's lines no longer hold what is under this key
-        lines[tuple(key)] = f"--set {override}"
-    return data, lines
-
-
-def validate_suite(data: dict, path: Path, lines: dict[tuple, Any] | None = None) -> Suite:
+def validate_suite(data: dict, path: Path, lines: Lines | None = None) -> Suite:
     lines = lines or {}
     problems: list[str] = []
     try:
         suite = Suite.model_validate(data)
     except ValidationError as error:
-        problems += [_describe(problem, path, lines, Suite) for problem in error.errors()]
+        problems += [describe(problem, path, lines, Suite) for problem in error.errors()]
         suite = None
     for section, check in (("humans", _check_human), ("algorithms", _check_algorithm)):
         entries = data.get(section)
@@ -245,8 +232,8 @@ def validate_suite(data: dict, path: Path, lines: dict[tuple, Any] | None = None
                 where = ("datasets", name, "algorithm")
                 found = _check_algorithm(recipe["algorithm"], where, path, lines)
                 if not found and not algorithm_class(recipe["algorithm"]).uses_human:
-                    message = f"{_dotted(where)}: {recipe['algorithm']['algo']} uses no human"
-                    found = [_located(path, lines, where, message + ": nothing to record")]
+                    message = f"{dotted(where)}: {recipe['algorithm']['algo']} uses no human"
+                    found = [locate(path, lines, where, message + ": nothing to record")]
                 problems += found
     if not problems:
         problems += _check_recorded_humans(suite, path, lines)
@@ -256,7 +243,7 @@ def validate_suite(data: dict, path: Path, lines: dict[tuple, Any] | None = None
         for name, spec in suite.algorithms.items():
             if algorithm_class(spec).uses_human:
                 problems.append(
-                    _located(
+                    locate(
                         path,
                         lines,
                         ("algorithms", name),
@@ -281,7 +268,7 @@ def _check_recorded_humans(suite: Suite, path: Path, lines: dict) -> list[str]:
                 f"algorithms.{name}: {spec['algo']} cannot learn from a recorded human's "
                 f"dataset (humans: {', '.join(recorded)})"
             )
-            problems.append(_located(path, lines, ("algorithms", name), message))
+            problems.append(locate(path, lines, ("algorithms", name), message))
     return problems
 
 
@@ -305,7 +292,7 @@ def _check_rules_fit_tasks(suite: Suite, path: Path, lines: dict) -> list[str]:
             try:
                 with_task_rule(config, TASKS.get(task))
             except BadInput as error:
-                problem = _located(path, lines, where, f"{_dotted(where)}: {error}")
+                problem = locate(path, lines, where, f"{dotted(where)}: {error}")
                 if problem not in problems:  # one per family for a threshold
                     problems.append(problem)
     return problems
@@ -320,7 +307,7 @@ def _check_decide(suite: Suite, path: Path, lines: dict) -> list[str]:
                 "seeds: rounds of seeds add seeds until the suite's comparisons are decided; "
                 "name them in decide: (for example decide: {vs: ALGO})"
             )
-            return [_located(path, lines, ("seeds",), message)]
+            return [locate(path, lines, ("seeds",), message)]
         return []
     known = list(suite.algorithms)
     problems = []
@@ -330,9 +317,9 @@ def _check_decide(suite: Suite, path: Path, lines: dict) -> list[str]:
             close = difflib.get_close_matches(name, known, n=2, cutoff=0.5)
             hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
             message = (
-                f"{_dotted(where)}: unknown algorithm {name!r}{hint} (known: {', '.join(known)})"
+                f"{dotted(where)}: unknown algorithm {name!r}{hint} (known: {', '.join(known)})"
             )
-            problems.append(_located(path, lines, where, message))
+            problems.append(locate(path, lines, where, message))
 
     if suite.decide.vs is not None:
         unknown(suite.decide.vs, ("decide", "vs"))
@@ -344,9 +331,7 @@ def _check_decide(suite: Suite, path: Path, lines: dict) -> list[str]:
                 unknown(name, (*where, side))
         if set(x) & set(y):
             shared = ", ".join(sorted(set(x) & set(y)))
-            problems.append(
-                _located(path, lines, where, f"{_dotted(where)}: {shared} on both sides")
-            )
+            problems.append(locate(path, lines, where, f"{dotted(where)}: {shared} on both sides"))
     return problems
 
 
@@ -362,230 +347,21 @@ def run_count(suite: Suite) -> int:
 
 def _check_human(spec, where: tuple, path: Path, lines: dict) -> list[str]:
     if not isinstance(spec, dict):
-        return [_located(path, lines, where, f"{_dotted(where)}: expected a mapping")]
+        return [locate(path, lines, where, f"{dotted(where)}: expected a mapping")]
     try:
         cls = human_class(spec)
     except UnknownName as error:
-        return [_located(path, lines, (*where, "model"), f"{_dotted(where)}.model: {error}")]
-    return _validate_with(cls.Config, spec, where, path, lines)
+        return [locate(path, lines, (*where, "model"), f"{dotted(where)}.model: {error}")]
+    return problems_of(cls.Config, spec, path, lines, where)
 
 
 def _check_algorithm(spec, where: tuple, path: Path, lines: dict) -> list[str]:
     if not isinstance(spec, dict):
-        return [_located(path, lines, where, f"{_dotted(where)}: expected a mapping")]
+        return [locate(path, lines, where, f"{dotted(where)}: expected a mapping")]
     try:
-        cls = algorithm_class(spec, _dotted(where))
+        cls = algorithm_class(spec, dotted(where))
     except UnknownName as error:
-        return [_located(path, lines, (*where, "algo"), f"{_dotted(where)}.algo: {error}")]
+        return [locate(path, lines, (*where, "algo"), f"{dotted(where)}.algo: {error}")]
     except BadInput as error:
-        return [_located(path, lines, where, str(error))]
-    return _validate_with(cls.Config, spec, where, path, lines)
-
-
-def _validate_with(model: type[BaseModel], spec: dict, where: tuple, path, lines) -> list[str]:
-    try:
-        model.model_validate(spec)
-    except ValidationError as error:
-        return [_describe(problem, path, lines, model, where) for problem in error.errors()]
-    return []
-
-
-def _describe(problem: dict, path: Path, lines: dict, model, prefix: tuple = ()) -> str:
-    """One problem as 'FILE:LINE: field.path: what was wrong (got X); did you mean ...'."""
-    loc = _data_path(problem["loc"], model)
-    full = (*prefix, *loc)
-    kind = problem["type"]
-    if kind == "extra_forbidden":
-        allowed = _keys_at(model, loc[:-1])
-        message = f"unknown key {loc[-1]!r}"
-        close = difflib.get_close_matches(str(loc[-1]), allowed, n=3, cutoff=0.5)
-        message += f"; did you mean {', '.join(map(repr, close))}?" if close else ""
-        message += f" (allowed: {', '.join(allowed)})" if allowed else ""
-    elif kind == "missing":
-        message = "missing (required)"
-    else:
-        message = problem["msg"].replace("Input should be", "expected").replace("Value error, ", "")
-        if kind.startswith("literal") or "enum" in kind:
-            message = message.replace("expected", "expected one of", 1)
-        if kind != "value_error":
-            message += f" (got {problem.get('input')!r})"
-    return _located(path, lines, full, f"{_dotted(full) or '(top level)'}: {message}")
-
-
-def _data_path(loc: tuple, model) -> tuple:
-    """pydantic's error location less the tags it adds for unions (`fixed` of a ratio)."""
-    path, current = [], model
-    for part in loc:
-        options = _models_in(current)
-        if (
-            isinstance(part, str)
-            and part not in _field_names(options)
-            and (_is_tag(part, options) or part in _union_tags(current))
-        ):
-            continue
-        path.append(part)
-        if isinstance(part, str) and part in _field_names(options):
-            current = _field_annotation(options, part)
-        else:
-            current = _item_annotation(current)
-    return tuple(path)
-
-
-def _item_annotation(annotation):
-    """What a key of a dict (or an index of a list) holds: dict[str, X] and list[X] give X."""
-    for arg in (annotation, *typing.get_args(annotation)):
-        origin = typing.get_origin(arg)
-        if origin in (dict, list):
-            return typing.get_args(arg)[-1]
-    return None
-
-
-def _keys_at(model, loc: tuple) -> list[str]:
-    current = model
-    for part in loc:
-        current = _field_annotation(_models_in(current), part)
-    return sorted(_field_names(_models_in(current)))
-
-
-def _models_in(annotation) -> list[type[BaseModel]]:
-    """The pydantic models an annotation may hold (unions, Optional, Annotated, lists, dicts)."""
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return [annotation]
-    found: list[type[BaseModel]] = []
-    for arg in typing.get_args(annotation):
-        found += _models_in(arg)
-    return found
-
-
-def _field_names(models: list[type[BaseModel]]) -> set[str]:
-    return {name for model in models for name in model.model_fields}
-
-
-def _field_annotation(models: list[type[BaseModel]], part):
-    for model in models:
-        if isinstance(part, str) and part in model.model_fields:
-            return model.model_fields[part].annotation
-    return None
-
-
-def _union_tags(annotation) -> set[str]:
-    """The tags of a union whose members are told apart by a function (`seeds:`)."""
-    return {
-        meta.tag
-        for arg in typing.get_args(annotation)
-        for meta in getattr(arg, "__metadata__", ())
-        if isinstance(meta, Tag)
-    }
-
-
-def _is_tag(part: str, models: list[type[BaseModel]]) -> bool:
-    """Whether `part` is the discriminator value of one of the union members."""
-    for model in models:
-        for field in model.model_fields.values():
-            args = typing.get_args(field.annotation)
-            if typing.get_origin(field.annotation) is typing.Literal and part in args:
-                return True
-    return False
-
-
-def _dotted(loc: tuple) -> str:
-    return ".".join(f"[{part}]" if isinstance(part, int) else str(part) for part in loc).replace(
-        ".[", "["
-    )
-
-
-def _located(path: Path, lines: dict, loc: tuple, message: str) -> str:
-    """Prefixes `message` with FILE:LINE of the nearest located ancestor of `loc`."""
-    for depth in range(len(loc), -1, -1):
-        where = lines.get(tuple(loc[:depth]))
-        if where is not None:
-            return f"{where}: {message}"
-    return f"{path}: {message}"
-
-
-# ----------------------------------------------------------------------- reading the YAML
-
-
-def _read_with_extends(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict]:
-    data, lines = _read_yaml(path)
-    base = data.pop("extends", None)
-    if base is None:
-        return data, lines
-    if not isinstance(base, str):
-        raise BadInput(f"{lines.get(('extends',), path)}: extends: expected a file name")
-    base_path = (path.parent / base).resolve()
-    if base_path in seen:
-        raise BadInput(f"{path}: extends: {base} extends itself (a cycle)")
-    base_data, base_lines = _read_with_extends(base_path, (*seen, path.resolve()))
-    return _merge(base_data, data), {**base_lines, **lines}
-
-
-def _merge(base: dict, override: dict) -> dict:
-    """Mappings merge key by key; any other value of `override` replaces the base's."""
-    merged = dict(base)
-    for key, value in override.items():
-        if isinstance(value, dict) and isinstance(merged.get(key), dict):
-            merged[key] = _merge(merged[key], value)
-        else:
-            merged[key] = value
-    return merged
-
-
-def _read_yaml(path: Path) -> tuple[dict, dict[tuple, str]]:
-    """The file's mapping and, for each key path, 'FILE:LINE' where it is written."""
-    if not path.is_file():
-        raise BadInput(f"{path}: no such file")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise BadInput(f"{path}: cannot be read as UTF-8 text ({error})") from None
-    try:
-        node = yaml.compose(text)
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        where = f"{path}:{mark.line + 1}" if mark else str(path)
-        raise BadInput(f"{where}: not valid YAML: {getattr(error, 'problem', error)}") from None
-    if data is None:
-        raise BadInput(
-            f"{path}: the file is empty; a suite is a mapping (name, seeds, budget, ...)"
-        )
-    if not isinstance(data, dict):
-        raise BadInput(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
-    lines: dict[tuple, str] = {}
-    _index_lines(node, (), path, lines)
-    return data, lines
-
-
-def _index_lines(node, loc: tuple, path: Path, lines: dict) -> None:
-    lines[loc] = f"{path}:{node.start_mark.line + 1}"
-    if isinstance(node, yaml.MappingNode):
-        for key, value in node.value:
-            _index_lines(value, (*loc, key.value), path, lines)
-            lines[(*loc, key.value)] = f"{path}:{key.start_mark.line + 1}"
-    elif isinstance(node, yaml.SequenceNode):
-        for i, item in enumerate(node.value):
-            _index_lines(item, (*loc, i), path, lines)
-
-
-def _parse_override(text: str) -> tuple[list[str], Any]:
-    key, sep, value = text.partition("=")
-    if not sep or not key.strip():
-        raise BadInput(f"--set {text}: expected KEY=VALUE, for example budget.env_steps=2000")
-    try:
-        parsed = yaml.safe_load(value)
-    except yaml.YAMLError:
-        raise BadInput(f"--set {text}: the value is not valid YAML") from None
-    return key.strip().split("."), parsed
-
-
-def _set_path(data: dict, key: list[str], value) -> None:
-    node = data
-    for part in key[:-1]:
-        child = node.get(part)
-        if child is None:
-            child = node[part] = {}
-        if not isinstance(child, dict):
-            raise BadInput(f"--set {'.'.join(key)}: {part} is not a mapping")
-        node = child
-    node[key[-1]] = value
+        return [locate(path, lines, where, str(error))]
+    return problems_of(cls.Config, spec, path, lines, where)

@@ -25,19 +25,3 @@ class UnknownName(BadInput, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the whole message
         return self.args[0]
-
-
-def from_validation_error(error, where: str) -> BadInput:
-    """A pydantic ValidationError as one readable BadInput: each field path, what was wrong."""
-    lines = []
-    for problem in error.errors():
-        path = ".".join(str(part) for part in problem["loc"]) or "(top level)"
-        message = problem["msg"]
-        if problem["type"] == "extra_forbidden":
-            message = "unknown key"
-        if problem["type"] == "literal_error":
-            message = f"{message.replace('Input should be', 'expected')}"
-        given = problem.get("input")
-        shown = "" if problem["type"] in ("missing", "extra_forbidden") else f" (got {given!r})"
-        lines.append(f"{where}.{path}: {message}{shown}")
-    return BadInput("\n".join(lines))

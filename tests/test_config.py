@@ -214,3 +214,17 @@ def test_bad_rounds_and_comparisons_are_located(suites):
     lines = " ".join(out.stderr.split())
     assert "n.yaml:11: decide.vs: unknown algorithm 'pvpp'; did you mean 'pvp'" in lines
     assert "n.yaml:13: decide.comparisons[0]: expert on both sides" in lines
+
+
+def test_a_typo_on_the_command_line_reads_as_the_same_typo_in_a_suite(suites):
+    """`--algorithm '{...}'` goes through the suites' renderer: the flag stands where the
+    file's line and field path do, and the rest of the message is the same."""
+    typo = "{algo: pvp_reweight, ratoi: 2}"
+    suite = suites("typo.yaml", GOOD.replace("{algo: pvp}", typo))
+    (in_suite,) = _problems(suite)
+    prefix = f"{suite}:7: algorithms.pvp.ratoi: "
+    assert in_suite.startswith(prefix) and "did you mean 'ratio'?" in in_suite
+    result = run_cli("train", "--task", "reach-v3", "--algorithm", typo)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    expected = "error: --algorithm.ratoi: " + in_suite.removeprefix(prefix)
+    assert " ".join(result.stderr.split()) == expected

@@ -262,11 +262,11 @@ def test_make_algorithm_builds_the_configured_algorithm():
 @pytest.mark.parametrize(
     ("ratio", "path"),
     [
-        ({"mode": "fixed", "human_to_agent": 0}, "suite.algorithms[1].ratio.fixed.human_to_agent"),
-        ({"mode": "adaptive", "min": 3, "max": 2}, "suite.algorithms[1].ratio.adaptive"),
-        ({"mode": "scheduled", "shape": "quadratic"}, "suite.algorithms[1].ratio.scheduled.shape"),
-        ({"mode": "adaptive", "rule": "reward"}, "suite.algorithms[1].ratio.adaptive.rule"),
-        ({"mode": "fixed", "bogus": 1}, "suite.algorithms[1].ratio.fixed.bogus"),
+        ({"mode": "fixed", "human_to_agent": 0}, "suite.algorithms[1].ratio.human_to_agent"),
+        ({"mode": "adaptive", "min": 3, "max": 2}, "suite.algorithms[1].ratio: min"),
+        ({"mode": "scheduled", "shape": "quadratic"}, "suite.algorithms[1].ratio.shape"),
+        ({"mode": "adaptive", "rule": "reward"}, "suite.algorithms[1].ratio.rule"),
+        ({"mode": "fixed", "bogus": 1}, "suite.algorithms[1].ratio.bogus"),
     ],
 )
 def test_make_algorithm_reports_bad_ratios_with_the_field_path(ratio, path):

@@ -5,11 +5,11 @@ class's `Config` (a pydantic model, extra keys are errors) validates the rest.
 """
 
 import torch
-from pydantic import ValidationError
 
 from benchsuite.algorithms import imitation, pvp, references
 from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig, TrainingSession
-from benchsuite.errors import BadInput, from_validation_error
+from benchsuite.errors import BadInput
+from benchsuite.located import validate
 from benchsuite.registry import ALGORITHMS
 
 
@@ -21,11 +21,7 @@ def algorithm_class(spec: dict, where: str = "algorithm") -> type[Algorithm]:
 
 def validate_algorithm(spec: dict, where: str = "algorithm"):
     """The validated config of `spec` ({"algo": "pvp_reweight", "ratio": {...}, ...})."""
-    cls = algorithm_class(spec, where)
-    try:
-        return cls.Config.model_validate(spec)
-    except ValidationError as error:
-        raise from_validation_error(error, where) from None
+    return validate(algorithm_class(spec, where).Config, spec, where)
 
 
 def make_algorithm(

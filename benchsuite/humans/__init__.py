@@ -5,11 +5,9 @@ A human entry of a suite is a mapping whose `model` names the registered class; 
 `Config` (a pydantic model, extra keys are errors) validates the rest.
 """
 
-from pydantic import ValidationError
-
-from benchsuite.errors import from_validation_error
 from benchsuite.humans.base import Human, HumanStep
 from benchsuite.humans.simulated import SimulatedHuman, SimulatedHumanConfig
+from benchsuite.located import validate
 from benchsuite.registry import HUMANS
 from benchsuite.tasks import Task
 
@@ -22,11 +20,7 @@ def human_class(spec: dict) -> type[Human]:
 def make_human(spec: dict, task: Task, seed: int, where: str = "human") -> Human:
     """Builds the human `spec` describes (`{"model": "simulated", "epsilon": 0.1, ...}`)."""
     cls = human_class(spec)
-    try:
-        config = cls.Config.model_validate(spec)
-    except ValidationError as error:
-        raise from_validation_error(error, where) from None
-    return cls(config, task, seed)
+    return cls(validate(cls.Config, spec, where), task, seed)
 
 
 __all__ = [

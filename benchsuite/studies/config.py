@@ -22,8 +22,9 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from benchsuite.algorithms import validate_algorithm
-from benchsuite.config import Suite, _describe, _located, read_suite_file, validate_suite
+from benchsuite.config import Suite, validate_suite
 from benchsuite.errors import BadInput
+from benchsuite.located import describe, locate, read_yaml
 from benchsuite.studies.space import FloatParam, Param, apply, base_values, outside, suggest
 
 SUCCESS_METRICS = ("final_success", "success_auc")
@@ -116,12 +117,12 @@ class StudySpec(_Strict):
 def load_study(path: Path | str, overrides: list[str] = ()) -> tuple[Suite, StudySpec]:
     """(the base suite, the study section) of a study file; every problem at once."""
     path = Path(path)
-    data, lines = read_suite_file(path, overrides)
+    data, lines = read_yaml(path, overrides)
     section = data.pop("study", None)
     problems: list[str] = []
     if not isinstance(section, dict):
         problems.append(
-            _located(
+            locate(
                 path,
                 lines,
                 ("study",),
@@ -136,7 +137,7 @@ def load_study(path: Path | str, overrides: list[str] = ()) -> tuple[Suite, Stud
         problems.append(str(error))
     if suite is not None and suite.seed_rounds is not None:
         problems.append(
-            _located(
+            locate(
                 path,
                 lines,
                 ("seeds",),
@@ -146,7 +147,7 @@ def load_study(path: Path | str, overrides: list[str] = ()) -> tuple[Suite, Stud
         )
     if suite is not None and len(suite.algorithms) != 1:
         problems.append(
-            _located(
+            locate(
                 path,
                 lines,
                 ("algorithms",),
@@ -160,7 +161,7 @@ def load_study(path: Path | str, overrides: list[str] = ()) -> tuple[Suite, Stud
             spec = StudySpec.model_validate(section)
         except ValidationError as error:
             problems += [
-                _describe(problem, path, lines, StudySpec, ("study",)) for problem in error.errors()
+                describe(problem, path, lines, StudySpec, ("study",)) for problem in error.errors()
             ]
     if problems:
         raise BadInput("\n".join(problems))
@@ -183,10 +184,10 @@ def _check_first_trials(suite: Suite, spec: StudySpec, path: Path, lines: dict) 
         try:
             validate_algorithm(apply(base, values), f"algorithms.{name} with {values}")
         except BadInput as error:
-            raise BadInput(_located(path, lines, where, str(error))) from None
+            raise BadInput(locate(path, lines, where, str(error))) from None
         problem = outside(spec.params, values)
         if problem:
-            raise BadInput(_located(path, lines, where, f"{values}: {problem}"))
+            raise BadInput(locate(path, lines, where, f"{values}: {problem}"))
     probe = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
     errors = []
     for _ in range(PROBES):
@@ -197,7 +198,7 @@ def _check_first_trials(suite: Suite, spec: StudySpec, path: Path, lines: dict) 
         except BadInput as error:
             errors.append(str(error))
     raise BadInput(
-        _located(
+        locate(
             path,
             lines,
             ("study", "params"),
