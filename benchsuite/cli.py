@@ -527,15 +527,8 @@ def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> in
     from benchsuite.plan import plan
     from benchsuite.report.document import describe_execution
     from benchsuite.report.runs import conflicts_with_folder
-    from benchsuite.runner.display import RunDisplay
-    from benchsuite.runner.execute import (
-        RunOptions,
-        execute,
-        execute_on_ray,
-        log_execution,
-        status_of,
-        to_execute,
-    )
+    from benchsuite.runner.display import execute_shown
+    from benchsuite.runner.execute import RunOptions, log_execution, status_of, to_execute
 
     options = RunOptions(args.device, args.tensorboard)
     results = Path(args.results).resolve() / suite.name
@@ -583,30 +576,9 @@ def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> in
     )
     if not chosen:
         return 0
-    if args.executor == "ray":
-        with RunDisplay(console, chosen, updates=None) as display:
-            outcome = execute_on_ray(
-                chosen,
-                results,
-                sys.argv,
-                args.address,
-                workers,
-                on_finish=display.finished,
-                options=options,
-            )
-    else:
-        with multiprocessing.get_context("spawn").Manager() as manager:
-            updates = manager.Queue()
-            with RunDisplay(console, chosen, updates) as display:
-                outcome = execute(
-                    chosen,
-                    results,
-                    workers,
-                    sys.argv,
-                    on_finish=display.finished,
-                    progress_queue=updates,
-                    options=options,
-                )
+    outcome = execute_shown(
+        console, chosen, results, args.executor, workers, sys.argv, args.address, options
+    )
     execution = log_execution(results, outcome, args.executor, sys.argv)
     console.print(
         f"done {outcome.count('done')}, failed {outcome.count('failed')}, "
@@ -750,14 +722,7 @@ def cmd_dataset_list(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-
-    from benchsuite.files import write_json, write_text
-    from benchsuite.report.comparisons import design
-    from benchsuite.report.document import build_report, default_out, to_markdown
-    from benchsuite.report.leaderboard import leaderboard
-    from benchsuite.report.runs import choose_runs, load_runs
-    from benchsuite.runner.execute import read_executions
-    from benchsuite.runner.rounds import read_rounds
+    from benchsuite.report.make import make_report
 
     if args.suite and args.latest:
         raise BadInput("--suite and --latest choose the runs two ways: give one of them")
@@ -769,30 +734,21 @@ def cmd_report(args: argparse.Namespace) -> int:
 
         suite = load_suite(args.suite, args.set)
     results = Path(args.results)
-    runs, notes = choose_runs(results, suite, args.latest)
-    rounds = read_rounds(results)
-    algorithms = sorted({run.summary["algorithm"] for run in runs})
-    comparisons, alpha, looks = design(args.vs or [], suite, rounds, algorithms)
-    baseline = None
-    if args.baseline:
-        baseline = leaderboard([run.summary for run in load_runs(Path(args.baseline))])
-    report = build_report(
-        results, runs, comparisons, alpha, looks, rounds, baseline, notes, read_executions(results)
+    written = make_report(
+        results,
+        suite,
+        args.latest,
+        args.vs or [],
+        Path(args.baseline) if args.baseline else None,
+        Path(args.out) if args.out else None,
+        plots=not args.no_plots,
+        drawing=console.status,
     )
-    out = Path(args.out) if args.out else default_out(results)
+    report, out, plots = written.report, written.out, written.plots
     if out != results / "report" and not args.out:
         console.print(f"{results} is committed: the report goes to {out} (--out chooses)")
-    plots = []
-    if not args.no_plots:
-        from benchsuite.report.plots import write_plots
-
-        with console.status(f"drawing the plots into {out}"):
-            plots = write_plots(out, runs, report)
-    markdown = to_markdown(report, [p.name for p in plots])
-    write_text(out / "report.md", markdown)
-    write_json(out / "report.json", report)
     if args.format == "markdown":
-        print(markdown, end="")
+        print(written.markdown, end="")
     elif args.format == "csv":
         from benchsuite.report.render import leaderboard_csv
 

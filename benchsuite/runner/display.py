@@ -1,11 +1,16 @@
 """The rich progress display of `benchsuite run`: an overall bar with ETA and one line per
 running run (task, algorithm, seed, env steps, current success), fed by the workers."""
 
+import multiprocessing
 import queue as queue_module
 import threading
+from pathlib import Path
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+from benchsuite.plan import RunSpec
+from benchsuite.runner.execute import Outcome, RunOptions, execute, execute_on_ray
 
 
 class RunDisplay:
@@ -62,3 +67,40 @@ class RunDisplay:
                 )
             detail = "" if success is None else f"success {success:.2f}"
             self.progress.update(self.lines[run_id], completed=env_steps, detail=detail)
+
+
+def execute_shown(
+    console: Console,
+    runs: list[RunSpec],
+    results: Path,
+    executor: str,
+    workers: int,
+    command: list[str],
+    address: str | None = None,
+    options: RunOptions = RunOptions(),
+) -> Outcome:
+    """`runs` executed on `workers` local processes (`executor` "local"; their progress fed
+    to the display through a queue) or as Ray tasks ("ray"), shown on `console`."""
+    if executor == "ray":
+        with RunDisplay(console, runs, updates=None) as display:
+            return execute_on_ray(
+                runs,
+                results,
+                command,
+                address,
+                workers,
+                on_finish=display.finished,
+                options=options,
+            )
+    with multiprocessing.get_context("spawn").Manager() as manager:
+        updates = manager.Queue()
+        with RunDisplay(console, runs, updates) as display:
+            return execute(
+                runs,
+                results,
+                workers,
+                command,
+                on_finish=display.finished,
+                progress_queue=updates,
+                options=options,
+            )

@@ -22,7 +22,6 @@ from benchsuite.files import (
     Claim,
     append_json_line,
     read_json,
-    read_json_lines,
     write_csv,
     write_json,
     write_yaml,
@@ -30,6 +29,7 @@ from benchsuite.files import (
 from benchsuite.plan import RunSpec
 from benchsuite.provenance import repro, worker_init
 from benchsuite.registry import TASKS
+from benchsuite.report.logs import EXECUTIONS_FILE
 from benchsuite.runner.tracking import write_events
 from benchsuite.training import train
 
@@ -92,11 +92,6 @@ def status_of(run_dir: Path) -> str:
     return summary["status"] if summary else "pending"
 
 
-EXECUTIONS_FILE = "executions.jsonl"
-"""Each `run` command's execution in a suite's results folder: one line per command (per round
-of seeds), kept across resumptions."""
-
-
 def log_execution(results: Path, outcome: "Outcome", executor: str, command: list[str]) -> dict:
     """Appends the execution's figures (Outcome.execution) to the folder's log; returns them."""
     record = {
@@ -107,10 +102,6 @@ def log_execution(results: Path, outcome: "Outcome", executor: str, command: lis
     }
     append_json_line(results / EXECUTIONS_FILE, record)
     return record
-
-
-def read_executions(results: Path) -> list[dict]:
-    return read_json_lines(results / EXECUTIONS_FILE)
 
 
 def to_execute(runs: list[RunSpec], results: Path, force: bool, retry_failed: bool) -> list:

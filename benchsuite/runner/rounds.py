@@ -18,16 +18,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 from benchsuite.config import Suite
-from benchsuite.files import read_json, write_json
+from benchsuite.files import write_json
 from benchsuite.plan import plan
 from benchsuite.report.comparisons import compare, resolved
+from benchsuite.report.logs import ROUNDS_FILE
 from benchsuite.report.runs import load_runs, planned
-
-ROUNDS_FILE = "rounds.json"
-
-
-def read_rounds(results: Path) -> dict | None:
-    return read_json(results / ROUNDS_FILE)
 
 
 def run_rounds(
