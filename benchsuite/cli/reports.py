@@ -1,0 +1,96 @@
+"""`report`: a results folder's leaderboard, comparisons and plots (made by
+benchsuite.report.make), printed as a table, markdown, CSV or JSON."""
+
+import argparse
+import json
+from pathlib import Path
+
+from benchsuite.cli.flags import (
+    command,
+    set_flag,
+)
+from benchsuite.cli.render import console
+from benchsuite.errors import BadInput
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from benchsuite.report.make import make_report
+
+    if args.suite and args.latest:
+        raise BadInput("--suite and --latest choose the runs two ways: give one of them")
+    if args.set and not args.suite:
+        raise BadInput("--set overrides a value of --suite FILE: give the suite too")
+    suite = None
+    if args.suite:
+        from benchsuite.config import load_suite
+
+        suite = load_suite(args.suite, args.set)
+    results = Path(args.results)
+    written = make_report(
+        results,
+        suite,
+        args.latest,
+        args.vs or [],
+        Path(args.baseline) if args.baseline else None,
+        Path(args.out) if args.out else None,
+        plots=not args.no_plots,
+        drawing=console.status,
+    )
+    report, out, plots = written.report, written.out, written.plots
+    if out != results / "report" and not args.out:
+        console.print(f"{results} is committed: the report goes to {out} (--out chooses)")
+    if args.format == "markdown":
+        print(written.markdown, end="")
+    elif args.format == "csv":
+        from benchsuite.report.render import leaderboard_csv
+
+        print(leaderboard_csv(report["leaderboard"]), end="")
+    elif args.format == "json":
+        print(json.dumps(report, indent=2, allow_nan=False))
+    else:
+        from benchsuite.report.render import print_report
+
+        print_report(console, report)
+        console.print(
+            f"written to {out}: report.md, report.json"
+            + (f", {len(plots)} plots" if plots else ""),
+            highlight=False,
+        )
+    return 0
+
+
+def add_report(commands) -> None:
+    """`benchsuite report RESULTS`."""
+    report = command(
+        commands, "report", "the leaderboard, comparisons and plots of a results folder"
+    )
+    report.add_argument("results", help="a suite's results folder, e.g. results/smoke")
+    report.add_argument(
+        "--format",
+        choices=("table", "markdown", "csv", "json"),
+        default="table",
+        help="what is printed (report.md and report.json are written in any case)",
+    )
+    report.add_argument(
+        "--vs",
+        action="append",
+        metavar="ALGO",
+        help="compare every other algorithm with ALGO (repeatable); default: the suite's decide:",
+    )
+    report.add_argument(
+        "--baseline",
+        metavar="DIR",
+        help="a baseline results folder: its intervals beside the new ones",
+    )
+    report.add_argument(
+        "--out",
+        metavar="OUT",
+        help="where report.md, report.json and plots go (default: RESULTS/report)",
+    )
+    report.add_argument("--no-plots", action="store_true", help="write no plots")
+    report.add_argument("--suite", metavar="FILE", help="report exactly the runs FILE plans now")
+    set_flag(report)
+    report.add_argument(
+        "--latest", action="store_true", help="the newest config of each label, the rest dropped"
+    )
+    report.set_defaults(handler=cmd_report)

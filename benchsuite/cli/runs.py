@@ -1,0 +1,414 @@
+"""`run` (a suite, in rounds of seeds where it decides comparisons), `validate`, `train`
+(one run), `evaluate` (a finished run's policy again) and `perf` (training speed)."""
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+from rich.table import Table
+
+from benchsuite.cli.datasets import datasets_missing, ensure_datasets
+from benchsuite.cli.flags import (
+    budget_flags,
+    budget_of,
+    command,
+    device_flag,
+    json_flag,
+    parse_mapping,
+    positive_int,
+    results_flag,
+    seed_flag,
+    set_flag,
+    tensorboard_flag,
+)
+from benchsuite.cli.render import FIGURE_MEANINGS, console, errors, fmt
+from benchsuite.devices import resolve_device
+from benchsuite.errors import BadInput
+from benchsuite.humans import make_human
+from benchsuite.registry import TASKS
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from benchsuite.config import load_suite
+    from benchsuite.datasets.store import datasets_root, use_root
+
+    if args.address and args.executor != "ray":
+        raise BadInput("--address names a Ray cluster: use it with --executor ray")
+    if args.executor == "ray":
+        if args.device == "cuda":
+            raise BadInput(
+                "--device cuda: the Ray executor gives each run one CPU and no GPU "
+                "(allowed with --executor ray: auto, cpu)"
+            )
+        args.device = "cpu"  # Ray hides the GPUs from tasks that do not ask for one
+    if not args.dry_run:
+        resolve_device(args.device)  # a missing GPU is an error before any run
+    suite = load_suite(args.suite, args.set)
+    with use_root(datasets_root(args.results)):  # for this command and its workers
+        if suite.decide is None or args.dry_run:
+            code = _run_suite(args, suite)
+        else:
+            code = _run_rounds(args, suite)
+    if not args.dry_run:
+        folder = Path(args.results) / suite.name
+        console.print(
+            f"next: benchsuite report {folder}   (its leaderboard, comparisons and plots)",
+            highlight=False,
+        )
+    return code
+
+
+def _run_rounds(args: argparse.Namespace, suite) -> int:
+    """A suite that decides comparisons: its rounds of seeds, the verdicts after each."""
+
+    from benchsuite.report.comparisons import correction
+    from benchsuite.report.document import comparison_cells, describe_correction
+    from benchsuite.report.render import comparisons_table
+    from benchsuite.runner.rounds import run_rounds
+
+    results = Path(args.results).resolve() / suite.name
+    first_round = True
+
+    def one_round(round_suite) -> int:
+        nonlocal first_round
+        status = _run_suite(args, round_suite, force=args.force and first_round)
+        first_round = False  # --force redoes each run once, not once per round
+        return status
+
+    def verdicts(record: dict, entries: list[dict]) -> None:
+        console.print(
+            f"round of {record['rounds'][-1]['seeds']} seeds: verdicts, "
+            + describe_correction(correction(record["alpha"], len(entries), record["looks"])),
+            highlight=False,
+        )
+        console.print(comparisons_table([comparison_cells(e) for e in entries]))
+        if record["stopped"]:
+            console.print(record["stopped"], highlight=False)
+
+    return run_rounds(suite, results, one_round, verdicts)
+
+
+def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> int:
+    import os
+
+    from benchsuite.plan import plan
+    from benchsuite.report.document import describe_execution
+    from benchsuite.report.runs import conflicts_with_folder
+    from benchsuite.runner.display import execute_shown
+    from benchsuite.runner.execute import RunOptions, log_execution, status_of, to_execute
+
+    options = RunOptions(args.device, args.tensorboard)
+    results = Path(args.results).resolve() / suite.name
+    workers = args.workers or os.cpu_count() or 1
+    if args.dry_run and datasets_missing(suite):
+        return 0
+    if not ensure_datasets(suite, workers):
+        return 1
+    runs = plan(suite)
+    force = args.force if force is None else force
+    chosen = to_execute(runs, results, force, args.retry_failed)
+    for conflict in conflicts_with_folder([run.as_dict() for run in runs], results):
+        errors.print(
+            f"[yellow]warning:[/] {results}: {conflict}; `report` will refuse to mix them "
+            "(report with --suite FILE or --latest)",
+            highlight=False,
+        )
+    if args.dry_run:
+        if suite.seed_rounds is not None:
+            console.print(
+                f"rounds of seeds {suite.seed_rounds.counts()} until decided; the first round:"
+            )
+        table = Table(
+            title=f"suite {suite.name}: {len(runs)} runs, {len(chosen)} to run, "
+            f"results in {results}"
+        )
+        for column in ("run", "task", "algorithm", "human", "seed", "status", "will run"):
+            table.add_column(column)
+        chosen_ids = {run.run_id for run in chosen}
+        for run in runs:
+            table.add_row(
+                run.run_id,
+                run.task,
+                run.algorithm,
+                run.human or "-",
+                str(run.seed),
+                status_of(results / run.run_id),
+                "yes" if run.run_id in chosen_ids else "no",
+            )
+        console.print(table)
+        return 0
+    console.print(
+        f"suite {suite.name}: {len(runs)} runs, {len(runs) - len(chosen)} already "
+        f"finished, {len(chosen)} to run on {workers} workers; results in {results}"
+    )
+    if not chosen:
+        return 0
+    outcome = execute_shown(
+        console, chosen, results, args.executor, workers, sys.argv, args.address, options
+    )
+    execution = log_execution(results, outcome, args.executor, sys.argv)
+    console.print(
+        f"done {outcome.count('done')}, failed {outcome.count('failed')}, "
+        f"claimed by another command {outcome.count('claimed')}; " + describe_execution(execution),
+        highlight=False,
+    )
+    for summary in outcome.summaries:
+        if summary["status"] == "failed":
+            errors.print(f"[red]failed[/] {summary['run_id']}: {summary.get('error')}")
+    return 1 if outcome.count("failed") else 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from benchsuite.config import load_suite, run_count
+
+    suite = load_suite(args.file, args.set)
+    rounds = suite.seed_rounds
+    seeds = f"{len(suite.seed_list)} seeds"
+    if rounds is not None:
+        seeds += (
+            f" in the first of up to {len(rounds.counts())} rounds of seeds ({rounds.counts()})"
+        )
+    console.print(
+        f"[green]valid[/]: suite {suite.name!r}, {run_count(suite)} runs: "
+        f"{len(suite.tasks)} tasks x {len(suite.humans)} humans x {len(suite.algorithms)} "
+        f"algorithms x {seeds} (an algorithm without a human runs once per "
+        f"task and seed), {suite.budget.env_steps} env steps each",
+        highlight=False,
+    )
+    for comparison in suite.comparisons():
+        console.print(f"decides: {comparison.label}", highlight=False)
+    return 0
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from benchsuite.algorithms import validate_algorithm
+    from benchsuite.training import train
+
+    task = TASKS.get(args.task)
+    algorithm = parse_mapping(args.algorithm, "--algorithm")
+    human = parse_mapping(args.human, "--human") if args.human else {}
+    validate_algorithm(algorithm, "--algorithm")
+    make_human(human, task, args.seed)  # validates before training
+    budget = budget_of(args)
+    device = resolve_device(args.device)
+    with console.status(
+        f"training {algorithm['algo']} on {task.name}, seed {args.seed}, on {device}"
+    ):
+        model, result = train(task, algorithm, human, budget, args.seed, device=device)
+    if args.save:
+        console.print(f"policy saved to {model.save(Path(args.save))}")
+    report = {
+        "task": task.name,
+        "algorithm": algorithm,
+        "human": human,
+        "seed": args.seed,
+        "device": str(device),
+        "env_steps": result.env_steps,
+        "wall_s": result.wall_s,
+        "train_s": result.train_s,
+        "time_s": result.time_s,
+        "curve": result.curve,
+        "compliance": result.compliance,
+    }
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    table = Table(
+        title=f"{algorithm['algo']} on {task.name}, seed {args.seed}: evaluation curve "
+        f"({budget.eval_episodes} fixed goals, agent alone)"
+    )
+    columns = [key for key in result.curve[0] if key != "train_s"]
+    for column in columns:
+        table.add_column(column, justify="right")
+    for point in result.curve:
+        table.add_row(*(fmt(point[key]) for key in columns))
+    console.print(table)
+    if result.compliance:
+        console.print(
+            ", ".join(
+                f"{key} {fmt(result.compliance[key])}"
+                for key in FIGURE_MEANINGS
+                if key in result.compliance
+            )
+        )
+    console.print(
+        f"{result.env_steps} env steps in {result.wall_s:.0f} s "
+        f"({result.env_steps / result.train_s:.0f} env-steps/s of training): "
+        + ", ".join(f"{part} {seconds:.1f} s" for part, seconds in result.time_s.items())
+    )
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from benchsuite.evaluation import mean_return, success_rate
+    from benchsuite.saved import evaluate_saved
+
+    run_dir = Path(args.run)
+    episodes, seconds = evaluate_saved(run_dir, args.episodes, args.until_success, args.goals)
+    summary_file = run_dir / "summary.json"
+    recorded = json.loads(summary_file.read_text()) if summary_file.is_file() else {}
+    report = {
+        "run": str(run_dir),
+        "episodes": len(episodes),
+        "success": success_rate(episodes),
+        "return": mean_return(episodes),
+        "steps": sum(episode.length for episode in episodes),
+        "seconds": seconds,
+        "goals": args.goals,
+        "run_final_success": recorded.get("final_success"),
+        "per_episode": [dataclasses.asdict(episode) for episode in episodes],
+    }
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    where = "fixed goals" if args.goals == "fixed" else "first training goals"
+    table = Table(title=f"{run_dir.name}: its saved policy on {len(episodes)} {where}")
+    for column in ("goal", "success", "return", "steps", "steps to success"):
+        table.add_column(column, justify="right")
+    for goal, episode in enumerate(episodes):
+        table.add_row(
+            str(goal),
+            "yes" if episode.success else "no",
+            f"{episode.episode_return:.1f}",
+            str(episode.length),
+            fmt(episode.steps_to_success),
+        )
+    console.print(table)
+    console.print(
+        f"success {report['success']:.2f} (the run's final evaluation, on its fixed goals: "
+        f"{fmt(report['run_final_success'])}), return {report['return']:.1f}, "
+        f"{report['steps']} steps in {seconds:.1f} s",
+        highlight=False,
+    )
+    return 0
+
+
+def cmd_perf(args: argparse.Namespace) -> int:
+
+    from benchsuite.files import write_json
+    from benchsuite.perf import compare
+
+    task = TASKS.get(args.task)
+    result = compare(task, args.warmup, args.steps, args.rounds, args.seed, progress=console.log)
+    table = Table(
+        title=f"training speed on {task.name}, {args.steps} steps after {args.warmup}, "
+        f"{args.rounds} alternating rounds, 1 thread"
+    )
+    for column in ("learner", "env-steps/s", "rounds"):
+        table.add_column(column)
+    table.add_row(
+        f"pvp (SharedControl, default human, human share {result['pvp_human_share']:.2f})",
+        f"{result['pvp_steps_per_s']:.1f}",
+        ", ".join(f"{r:.1f}" for r in result["pvp_rounds"]),
+    )
+    table.add_row(
+        "stock SB3 TD3 (bare env)",
+        f"{result['sb3_td3_steps_per_s']:.1f}",
+        ", ".join(f"{r:.1f}" for r in result["sb3_td3_rounds"]),
+    )
+    console.print(table)
+    console.print(f"ratio pvp / sb3 td3: [bold]{result['ratio']:.2f}[/]")
+    console.print(
+        f"pvp: an update {result['update_ms']:.2f} ms (GEMM {result['gemm_ms']:.2f} ms: "
+        f"{result['gemm_mflop']:.0f} MFLOP at {result['gemm_gflops']:.0f} GFLOPS measured here, "
+        f"the rest {result['update_other_ms']:.2f} ms); per env step: env {result['env_ms']:.2f} "
+        f"ms, human {result['human_ms']:.2f} ms, other {result['other_ms']:.2f} ms",
+        highlight=False,
+    )
+    console.print(
+        f"limit (GEMM + env + human): {result['limit_steps_per_s']:.0f} env-steps/s; pvp at "
+        f"[bold]{result['fraction_of_limit']:.2f}[/] of it"
+    )
+    write_json(Path(args.out), result)
+    console.print(f"written to {args.out}")
+    return 0
+
+
+def add_run(commands) -> None:
+    """`benchsuite run SUITE`."""
+    run = command(commands, "run", "run a suite (resumable); results in RESULTS/NAME")
+    run.add_argument("suite", help="a suite file, e.g. suites/smoke.yaml")
+    run.add_argument(
+        "--workers",
+        type=positive_int,
+        help="local worker processes, or Ray CPUs (default: the number of cores)",
+    )
+    run.add_argument(
+        "--executor", choices=("local", "ray"), default="local", help="where the runs execute"
+    )
+    run.add_argument("--address", help="an existing Ray cluster (with --executor ray)")
+    results_flag(run, "the results folder; the suite's runs go to RESULTS/NAME")
+    set_flag(run)
+    run.add_argument("--dry-run", action="store_true", help="print the plan, run nothing")
+    run.add_argument("--force", action="store_true", help="redo every run")
+    run.add_argument("--retry-failed", action="store_true", help="redo the failed runs")
+    device_flag(run)
+    tensorboard_flag(run)
+    run.set_defaults(handler=cmd_run)
+
+
+def add_validate(commands) -> None:
+    """`benchsuite validate FILE`."""
+    validate = command(commands, "validate", "check a suite file; exit 2 if invalid")
+    validate.add_argument("file", help="a suite file")
+    set_flag(validate)
+    validate.set_defaults(handler=cmd_validate)
+
+
+def add_evaluate(commands) -> None:
+    """`benchsuite evaluate RUN`."""
+    evaluation = command(
+        commands, "evaluate", "a finished run's saved policy on its fixed evaluation goals again"
+    )
+    evaluation.add_argument("run", help="a run folder, e.g. results/bench/RUN_ID")
+    evaluation.add_argument(
+        "--episodes", type=positive_int, help="goals to play (default: the run's eval_episodes)"
+    )
+    evaluation.add_argument(
+        "--until-success",
+        action=argparse.BooleanOptionalAction,
+        help="end each episode at its first success (default: the run's eval_until_success)",
+    )
+    evaluation.add_argument(
+        "--goals",
+        choices=("fixed", "train"),
+        default="fixed",
+        help="fixed: the held-out evaluation goals every run of the task plays (the run's "
+        "final success); train: the first goals of the run's training env, its own seed",
+    )
+    json_flag(evaluation)
+    evaluation.set_defaults(handler=cmd_evaluate)
+
+
+def add_train(commands) -> None:
+    """`benchsuite train`."""
+    training = command(commands, "train", "train one algorithm on one task and seed")
+    training.add_argument("--task", required=True, help="a task name (benchsuite list)")
+    training.add_argument("--algorithm", required=True, help="a mapping, e.g. '{algo: pvp}'")
+    training.add_argument(
+        "--human", help="a mapping, e.g. '{epsilon: 0.05, kappa: 0.1}' (default: a perfect one)"
+    )
+    budget_flags(training)
+    seed_flag(training)
+    training.add_argument("--save", metavar="PATH", help="write the final policy to this path")
+    device_flag(training)
+    json_flag(training)
+    training.set_defaults(handler=cmd_train)
+
+
+def add_perf(commands) -> None:
+    """`benchsuite perf`."""
+    perf = command(commands, "perf", "training speed of PVP-TD3 against stock SB3 TD3")
+    perf.add_argument("--task", default="reach-v3", help="the task both train on")
+    perf.add_argument(
+        "--warmup", type=positive_int, default=1000, help="env steps before the timing"
+    )
+    perf.add_argument("--steps", type=positive_int, default=3000, help="timed env steps per round")
+    perf.add_argument(
+        "--rounds", type=positive_int, default=2, help="alternating rounds of each (A B A B)"
+    )
+    seed_flag(perf)
+    perf.add_argument("--out", default="results/perf.json", help="the JSON file written")
+    perf.set_defaults(handler=cmd_perf)
