@@ -97,7 +97,7 @@ def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> in
     from benchsuite.report.document import describe_execution
     from benchsuite.report.runs import conflicts_with_folder
     from benchsuite.runner.display import execute_shown
-    from benchsuite.runner.execute import RunOptions, log_execution, status_of, to_execute
+    from benchsuite.runner.execute import RunOptions, log_execution, to_execute
 
     options = RunOptions(args.device, args.tensorboard)
     results = Path(args.results).resolve() / suite.name
@@ -116,28 +116,7 @@ def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> in
             highlight=False,
         )
     if args.dry_run:
-        if suite.seed_rounds is not None:
-            console.print(
-                f"rounds of seeds {suite.seed_rounds.counts()} until decided; the first round:"
-            )
-        table = Table(
-            title=f"suite {suite.name}: {len(runs)} runs, {len(chosen)} to run, "
-            f"results in {results}"
-        )
-        for column in ("run", "task", "algorithm", "human", "seed", "status", "will run"):
-            table.add_column(column)
-        chosen_ids = {run.run_id for run in chosen}
-        for run in runs:
-            table.add_row(
-                run.run_id,
-                run.task,
-                run.algorithm,
-                run.human or "-",
-                str(run.seed),
-                status_of(results / run.run_id),
-                "yes" if run.run_id in chosen_ids else "no",
-            )
-        console.print(table)
+        _print_plan(suite, runs, chosen, results)
         return 0
     console.print(
         f"suite {suite.name}: {len(runs)} runs, {len(runs) - len(chosen)} already "
@@ -158,6 +137,33 @@ def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> in
         if summary["status"] == "failed":
             errors.print(f"[red]failed[/] {summary['run_id']}: {summary.get('error')}")
     return 1 if outcome.count("failed") else 0
+
+
+def _print_plan(suite, runs: list, chosen: list, results: Path) -> None:
+    """A dry run's table: each run of the plan, its status and whether it would run."""
+    from benchsuite.runner.execute import status_of
+
+    if suite.seed_rounds is not None:
+        console.print(
+            f"rounds of seeds {suite.seed_rounds.counts()} until decided; the first round:"
+        )
+    table = Table(
+        title=f"suite {suite.name}: {len(runs)} runs, {len(chosen)} to run, results in {results}"
+    )
+    for column in ("run", "task", "algorithm", "human", "seed", "status", "will run"):
+        table.add_column(column)
+    chosen_ids = {run.run_id for run in chosen}
+    for run in runs:
+        table.add_row(
+            run.run_id,
+            run.task,
+            run.algorithm,
+            run.human or "-",
+            str(run.seed),
+            status_of(results / run.run_id),
+            "yes" if run.run_id in chosen_ids else "no",
+        )
+    console.print(table)
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
