@@ -54,7 +54,10 @@ class SharedControl(gym.Wrapper):
         self.human_steps = 0
         self.human_s = 0.0
         self.log = ComplianceLog()
-        self._low, self._high = env.action_space.low, env.action_space.high
+        space = env.action_space
+        if not isinstance(space, gym.spaces.Box):
+            raise TypeError(f"shared control needs a Box action space, not {space}")
+        self._low, self._high = space.low, space.high
         self._obs: np.ndarray | None = None
         self._t = 0
         self._was_takeover = False

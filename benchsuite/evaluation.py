@@ -39,7 +39,7 @@ def run_episode(
     done = False
     while not done:
         obs, reward, terminated, truncated, info = env.step(policy(obs))
-        total += reward
+        total += float(reward)
         cost += info.get("cost", 0.0)
         steps += 1
         if first_success is None and info["is_success"]:

@@ -9,7 +9,8 @@ import numpy as np
 
 from benchsuite.control import SharedControl
 from benchsuite.evaluation import Policy
-from benchsuite.humans import make_human
+from benchsuite.humans import Human, make_human
+from benchsuite.humans.simulated import SimulatedHuman
 from benchsuite.tasks import Task
 
 AGENTS = ("random", "expert", "noisy-expert", "slow-expert")
@@ -19,7 +20,7 @@ DEFAULT_SCALE = {"noisy-expert": 0.1, "slow-expert": 0.5}
 def stand_in_agent(kind: str, task: Task, scale: float | None, seed: int) -> Policy:
     rng = np.random.default_rng(seed + 1)
     expert = task.make_expert()
-    scale = DEFAULT_SCALE.get(kind) if scale is None else scale
+    factor = DEFAULT_SCALE.get(kind, 1.0) if scale is None else scale
     if kind == "random":  # the expert's action only gives the action's shape
         return lambda obs: rng.uniform(-1.0, 1.0, size=expert(obs).shape).astype(np.float32)
     if kind == "expert":
@@ -28,11 +29,11 @@ def stand_in_agent(kind: str, task: Task, scale: float | None, seed: int) -> Pol
 
         def noisy(obs: np.ndarray) -> np.ndarray:
             action = expert(obs)
-            return np.clip(action + rng.normal(0.0, scale, action.shape), -1, 1).astype(np.float32)
+            return np.clip(action + rng.normal(0.0, factor, action.shape), -1, 1).astype(np.float32)
 
         return noisy
     if kind == "slow-expert":
-        return lambda obs: (expert(obs) * scale).astype(np.float32)
+        return lambda obs: (expert(obs) * factor).astype(np.float32)
     raise ValueError(f"unknown stand-in agent {kind!r}; choose from {', '.join(AGENTS)}")
 
 
@@ -65,9 +66,15 @@ def inspect_human(
         "human": human.config.model_dump(),
         **figures,
         "success_rate": float(np.mean(successes)) if successes else None,
-        "mistakes": human.mistakes,
-        "unrealised_mistakes": human.unrealised_mistakes,
+        **_mistakes(human),
     }
+
+
+def _mistakes(human: Human) -> dict:
+    """A simulated human's counts of its own mistakes (another human keeps none)."""
+    if not isinstance(human, SimulatedHuman):
+        return {}
+    return {"mistakes": human.mistakes, "unrealised_mistakes": human.unrealised_mistakes}
 
 
 CALIBRATION_AGENTS = {"random": None, "expert": None, "noisy-expert": 0.1, "slow-expert": 0.5}

@@ -48,13 +48,15 @@ def compliance_figures(record: dict[str, np.ndarray], gamma: float = 0.99) -> di
     violation = record["violation"].astype(bool)
     steps = len(takeover)
     human_steps = int(takeover.sum())
-    psi = human_steps / steps if steps else None
+    psi: float | None = None
+    kappa_joint_hat: float | None = None
+    bound: float | None = None
     epsilon_hat = _share(violation, takeover)
-    kappa_joint_hat = float((~takeover & agent_violation).sum() / steps) if steps else None
-    violations = discounted_violations(violation, record["t"], record["episode_end"], gamma)
-    bound = None
     if steps:
+        psi = human_steps / steps
+        kappa_joint_hat = float((~takeover & agent_violation).sum() / steps)
         bound = _bound(kappa_joint_hat, epsilon_hat, psi, gamma)
+    violations = discounted_violations(violation, record["t"], record["episode_end"], gamma)
     discounted = discounted_shares(record, gamma)
     return {
         "steps": steps,

@@ -68,8 +68,7 @@ def replay_seconds(calls: list[tuple], repeats: int = 20) -> float:
     `repeats` passes)."""
     generator = torch.Generator().manual_seed(0)
     prepared = [
-        (func, [_tensor(*a, generator) if isinstance(a, tuple) else a for a in layouts], kwargs)
-        for func, layouts, kwargs in calls
+        (func, [_operand(a, generator) for a in layouts], kwargs) for func, layouts, kwargs in calls
     ]
     best = float("inf")
     for _ in range(5):
@@ -81,8 +80,12 @@ def replay_seconds(calls: list[tuple], repeats: int = 20) -> float:
     return best
 
 
-def _tensor(shape, stride, generator) -> torch.Tensor:
-    """Random values laid out as recorded (an expanded operand has stride 0)."""
+def _operand(layout, generator):
+    """A recorded operand: random values laid out as recorded (an expanded operand has stride
+    0) for a tensor's (shape, stride), anything else as it was."""
+    if not isinstance(layout, tuple):
+        return layout
+    shape, stride = layout
     size = 1 + sum((n - 1) * s for n, s in zip(shape, stride, strict=True))
     return torch.randn(size, generator=generator).as_strided(shape, stride)
 

@@ -53,6 +53,8 @@ class EpisodeRecorder(gym.Wrapper):
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
         episode = self._open
+        if episode is None:
+            raise RuntimeError("reset() starts an episode before the first step")
         episode["observations"].append(np.array(obs))
         episode["actions"].append(np.array(info["behavior_action"], dtype=np.float32))
         episode["rewards"].append(float(reward))

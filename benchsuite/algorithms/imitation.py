@@ -70,7 +70,7 @@ class HGDAggerConfig(ImitationConfig):
 
 
 class SiriusConfig(HGDAggerConfig):
-    algo: Literal["sirius"] = "sirius"
+    algo: Literal["sirius"] = "sirius"  # type: ignore[assignment]  # each config names its own
     updates_per_new_row: float | None = Field(
         None,
         gt=0.0,
@@ -115,6 +115,8 @@ class Dataset:
 
 class ImitationLearner(Algorithm):
     """An MLP policy fit by weighted regression onto the actions of a Dataset."""
+
+    config: ImitationConfig
 
     def __init__(
         self, config: ImitationConfig, observation_space, action_space, seed: int, device=CPU
@@ -199,8 +201,11 @@ class ImitationLearner(Algorithm):
         if len(self.data):
             self.fit(session)
 
-    def collect_demonstrations(self, session, steps: int, refit_every: int | None) -> None:
-        """The human in full control for `steps` steps, refitting every `refit_every` rows."""
+    def collect_demonstrations(
+        self, session, steps: int, refit_every: int | None, until_success: bool
+    ) -> None:
+        """The human in full control for `steps` steps, refitting every `refit_every` rows;
+        with `until_success` each demonstration ends once it solved the task."""
         fitted = True
         for done in range(1, steps + 1):
             if not session.running or session.human_steps_left == 0:
@@ -208,7 +213,7 @@ class ImitationLearner(Algorithm):
             step = session.step(None)
             self.data.add(step.obs, step.info["behavior_action"], DEMO)
             fitted = False
-            if self.config.demo_until_success and step.info["is_success"]:
+            if until_success and step.info["is_success"]:
                 session.end_episode()
             if refit_every and done % refit_every == 0:
                 self.fit(session)
@@ -228,10 +233,14 @@ class BehaviourCloning(ImitationLearner):
     """Behaviour cloning on demonstrations of the simulated human in full control."""
 
     Config = BCConfig
+    config: BCConfig
 
     def learn(self, session: TrainingSession) -> None:
+        cfg = self.config
         self.fit_preloaded(session)
-        self.collect_demonstrations(session, self.config.demo_steps, session.budget.eval_every)
+        self.collect_demonstrations(
+            session, cfg.demo_steps, session.budget.eval_every, cfg.demo_until_success
+        )
 
 
 @ALGORITHMS.register("hg_dagger")
@@ -239,6 +248,7 @@ class HGDAgger(ImitationLearner):
     """HG-DAgger: the human gates the novice; BC on the aggregated human-controlled steps."""
 
     Config = HGDAggerConfig
+    config: HGDAggerConfig
 
     def fit_updates(self) -> int:
         per_row = self.config.updates_per_new_row
@@ -252,7 +262,9 @@ class HGDAgger(ImitationLearner):
         cfg = self.config
         self.fit_preloaded(session)
         if cfg.initial_demo_steps:
-            self.collect_demonstrations(session, cfg.initial_demo_steps, None)
+            self.collect_demonstrations(
+                session, cfg.initial_demo_steps, None, cfg.demo_until_success
+            )
         since_fit = 0
         episode_rows = 0
         while session.running:
@@ -279,6 +291,7 @@ class Sirius(HGDAgger):
     """Sirius-style weighted BC on demos, interventions, pre-interventions and rollouts."""
 
     Config = SiriusConfig
+    config: SiriusConfig
 
     def on_takeover_start(self, episode_rows: int) -> None:
         self.data.mark_pre_intervention(self.config.pre_window, episode_rows)

@@ -16,8 +16,8 @@ from torch import nn
 def act_with(policy: nn.Module, obs: np.ndarray, device: torch.device) -> np.ndarray:
     """A deterministic policy network's action for one observation, as a numpy array."""
     with torch.no_grad():
-        obs = torch.as_tensor(obs, dtype=torch.float32, device=device)
-        return policy(obs.unsqueeze(0))[0].cpu().numpy()
+        row = torch.as_tensor(obs, dtype=torch.float32, device=device).unsqueeze(0)
+        return policy(row)[0].cpu().numpy()
 
 
 def mlp_policy(obs_dim: int, act_dim: int, hidden: list[int]) -> nn.Sequential:

@@ -96,7 +96,7 @@ class PVPConfig(AlgorithmConfig):
 
 
 class PVPReweightConfig(PVPConfig):
-    algo: Literal["pvp_reweight"] = "pvp_reweight"
+    algo: Literal["pvp_reweight"] = "pvp_reweight"  # type: ignore[assignment]  # its own name
     ratio: RatioConfig = Field(
         default_factory=FixedRatio,
         description="the human:agent ratio r: {mode: fixed | schedule | adaptive, ...}",
@@ -113,6 +113,7 @@ class PVP(Algorithm):
     """PVP-TD3: reward-free TD3 with a proxy value on human and agent actions (50/50 batches)."""
 
     Config = PVPConfig
+    config: PVPConfig
 
     def __init__(self, config: PVPConfig, observation_space, action_space, seed: int, device=CPU):
         super().__init__(config, observation_space, action_space, seed, device)
@@ -134,8 +135,11 @@ class PVP(Algorithm):
         self.critic_optimizer = torch.optim.Adam(
             self.critic.parameters(), lr=config.learning_rate, fused=True
         )
-        self._online = [*self.actor.parameters(), *self.critic.parameters()]
-        self._targets = [*self.actor_target.parameters(), *self.critic_target.parameters()]
+        self._online: list[torch.Tensor] = [*self.actor.parameters(), *self.critic.parameters()]
+        self._targets: list[torch.Tensor] = [
+            *self.actor_target.parameters(),
+            *self.critic_target.parameters(),
+        ]
         self.human_buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim)
         self.agent_buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim)
         self.ratio = Ratio(getattr(config, "ratio", FixedRatio(human_to_agent=1.0)), config.q_bound)
@@ -363,3 +367,4 @@ class PVPReweight(PVP):
     adaptive ratio (the source paper's PVP_reweight at a fixed 2:1)."""
 
     Config = PVPReweightConfig
+    config: PVPReweightConfig

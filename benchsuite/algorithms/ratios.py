@@ -82,7 +82,9 @@ class Ratio:
     def __init__(self, config: FixedRatio | ScheduledRatio | AdaptiveRatio, q_bound: float = 1.0):
         self.config = config
         self.q_bound = q_bound
-        self._recent = deque(maxlen=config.window) if isinstance(config, AdaptiveRatio) else None
+        self._recent: deque[int] | None = (
+            deque(maxlen=config.window) if isinstance(config, AdaptiveRatio) else None
+        )
         self._human_recent = 0
         self.gap: float | None = None
 
@@ -95,6 +97,7 @@ class Ratio:
         self._human_recent += int(takeover)
 
     def observe_update(self, q_human: float, q_agent: float) -> None:
+        assert isinstance(self.config, AdaptiveRatio), "called only when needs_q_values"
         gap = q_human - q_agent
         beta = self.config.smoothing
         self.gap = gap if self.gap is None else beta * self.gap + (1.0 - beta) * gap

@@ -12,6 +12,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 
 from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig, TrainingSession
 from benchsuite.registry import ALGORITHMS
+from benchsuite.tasks.base import Expert
 
 
 class ExpertConfig(AlgorithmConfig):
@@ -27,12 +28,14 @@ class ExpertReference(Algorithm):
 
     def __init__(self, config, observation_space, action_space, seed, device=CPU):
         super().__init__(config, observation_space, action_space, seed, device)
-        self.expert = None  # bound to the session's task
+        self.expert: Expert | None = None  # bound to the session's task
 
     def bind(self, task) -> None:
         self.expert = task.make_expert()
 
     def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.expert is None:
+            raise RuntimeError("bind(task) gives the expert its task before it acts")
         return self.expert(obs)
 
     def learn(self, session: TrainingSession) -> None:
@@ -114,7 +117,7 @@ class TD3Reference(Algorithm):
             with session.timing("updates"):
                 return sb3_train(*args, **kwargs)
 
-        self.model.train = timed_train
+        self.model.train = timed_train  # type: ignore[method-assign]  # for this learn only
         try:
             self.model.learn(session.budget.env_steps)
         finally:

@@ -38,7 +38,7 @@ class RecordedHumanConfig(BaseModel):
 
 
 @HUMANS.register("dataset")
-class RecordedHuman(Human):
+class RecordedHuman(Human[RecordedHumanConfig]):
     """A shared dataset of human interventions (Minari), optionally with a simulated human
     continuing online."""
 

@@ -41,8 +41,8 @@ def goal_distances(goals: list, reference: list) -> np.ndarray:
     played = np.array([goal for goal in goals if goal is not None])
     if not len(played):
         return np.full(len(reference), np.inf)
-    reference = np.asarray(reference)
-    return np.linalg.norm(reference[:, None, :] - played[None, :, :], axis=2).min(axis=1)
+    targets = np.asarray(reference)
+    return np.linalg.norm(targets[:, None, :] - played[None, :, :], axis=2).min(axis=1)
 
 
 def quality(

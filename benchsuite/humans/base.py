@@ -12,7 +12,7 @@ and may only judge, never stepping in (`acts_online` False).
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Generic, TypeVar
 
 import numpy as np
 from pydantic import BaseModel
@@ -30,23 +30,31 @@ class HumanStep:
     action_violation: bool  # C(s, issued action); False when not in control
 
 
-class Human(ABC):
+ConfigT = TypeVar("ConfigT", bound=BaseModel)
+
+
+class Human(ABC, Generic[ConfigT]):
+    """A human of config type `ConfigT` (its `Config`)."""
+
     Config: ClassVar[type[BaseModel]]
+    config: ConfigT
 
     recording: Any = None
     """A dataset of human interventions (benchsuite.datasets.store.Recording) that training
     preloads into the algorithm before `learn`, or None."""
 
-    acts_online: bool = True
-    """False for a human that only judges the proposals and never steps in during training
-    (a recorded human without an online one): training gives it no budget of steps."""
+    @property
+    def acts_online(self) -> bool:
+        """False for a human that only judges the proposals and never steps in during
+        training (a recorded human without an online one): training gives it no budget."""
+        return True
 
     @abstractmethod
-    def __init__(self, config: BaseModel, task, seed: int):
+    def __init__(self, config: ConfigT, task, seed: int):
         """One run's human on `task`, its random draws from `seed`."""
 
     @classmethod
-    def resolve(cls, config: BaseModel, task: str) -> BaseModel:
+    def resolve(cls, config: ConfigT, task: str) -> ConfigT:
         """The config with what its runs depend on beyond the suite's words written in (a
         simulated human's rule on `task`, a dataset's content hash): planning hashes it."""
         return config

@@ -126,14 +126,14 @@ HUMAN_STREAM = 1
 
 
 @HUMANS.register("simulated")
-class SimulatedHuman(Human):
+class SimulatedHuman(Human[SimulatedHumanConfig]):
     """Scripted expert with tunable epsilon, kappa, false alarms, takeover dynamics and fatigue."""
 
     Config = SimulatedHumanConfig
 
     def __init__(self, config: SimulatedHumanConfig, task: Task, seed: int):
         self.config = config = with_task_rule(config, task)
-        self.rule = make_rule(config.rule, config.threshold)
+        self.rule = make_rule(task_rule(config.rule, task), config.threshold)
         self.advisor = task.make_advisor()
         self.rng = np.random.default_rng([seed, HUMAN_STREAM])
         self.workload = 0.0
@@ -173,12 +173,13 @@ class SimulatedHuman(Human):
         control (a demonstration): it acts, with its epsilon, and no decision is made."""
         advice = self.advisor(obs)
         if proposal is None:
-            action = self._issue(advice)
+            issued = self._issue(advice)
             self._update_workload(True)
-            return HumanStep(True, False, False, action, False, self.rule.violates(action, advice))
+            return HumanStep(True, False, False, issued, False, self.rule.violates(issued, advice))
         agent_violation = self.rule.violates(proposal, advice)
         takeover, decision, step_in = self._gate(agent_violation)
-        action, action_violation = None, False
+        action: np.ndarray | None = None
+        action_violation = False
         if takeover:
             action = self._issue(advice)
             action_violation = self.rule.violates(action, advice)

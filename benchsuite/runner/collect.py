@@ -113,7 +113,8 @@ def _collect(task_name: str, name: str, made: dict, root, force, on_progress) ->
 
 def needed(suite) -> list[tuple[str, str]]:
     """(task, dataset name) of every dataset the suite's recorded humans read."""
-    names = sorted({human_class(spec).dataset(spec) for spec in suite.humans.values()} - {None})
+    read = (human_class(spec).dataset(spec) for spec in suite.humans.values())
+    names = sorted({name for name in read if name is not None})
     return [(task, name) for task in suite.tasks for name in names]
 
 

@@ -109,6 +109,8 @@ class _Grid(optuna.samplers.GridSampler):
 
 def make_pruner(spec: StudySpec) -> optuna.pruners.BasePruner:
     p = spec.pruner
+    if p is None or p.type == "none":
+        return optuna.pruners.NopPruner()
     if p.type == "median":
         return optuna.pruners.MedianPruner(
             n_startup_trials=p.n_startup_trials, n_warmup_steps=p.n_warmup_steps
@@ -117,9 +119,7 @@ def make_pruner(spec: StudySpec) -> optuna.pruners.BasePruner:
         return optuna.pruners.SuccessiveHalvingPruner(
             min_resource=p.min_resource, reduction_factor=p.reduction_factor
         )
-    if p.type == "threshold":
-        return optuna.pruners.ThresholdPruner(lower=p.lower, n_warmup_steps=p.n_warmup_steps)
-    return optuna.pruners.NopPruner()
+    return optuna.pruners.ThresholdPruner(lower=p.lower, n_warmup_steps=p.n_warmup_steps)
 
 
 def open_study(name: str, spec: StudySpec, storage) -> optuna.Study:

@@ -3,7 +3,9 @@ the best trial or the Pareto front, and plots (PNG) from Optuna's matplotlib vis
 optimisation history, objective against each param, param importances, Pareto front."""
 
 import warnings
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import optuna
 from rich.table import Table
@@ -86,8 +88,8 @@ def write_plots(study: optuna.Study, spec: StudySpec, folder: Path) -> list[Path
     if not complete:
         return []
     folder.mkdir(parents=True, exist_ok=True)
-    names = [objective.metric for objective in spec.objectives]
-    plots = []
+    names: list[str] = [objective.metric for objective in spec.objectives]
+    plots: list[tuple[str, Callable[..., Any], Callable | None, str]] = []
     for index, name in enumerate(names):
         target = (lambda t, i=index: t.values[i]) if len(names) > 1 else None
         suffix = f"_{name}" if len(names) > 1 else ""
@@ -95,7 +97,7 @@ def write_plots(study: optuna.Study, spec: StudySpec, folder: Path) -> list[Path
         plots.append((f"objective_vs_params{suffix}.png", vis.plot_slice, target, name))
         if len(complete) > 1:
             plots.append((f"importances{suffix}.png", vis.plot_param_importances, target, name))
-    written = []
+    written: list[Path] = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # Optuna marks its matplotlib plots experimental
         for file, plot, target, name in plots:

@@ -13,12 +13,13 @@ benchmark instead:
 import functools
 import pickle
 import warnings
-from typing import ClassVar
+from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
 from metaworld.env_dict import ALL_V3_ENVIRONMENTS
 from metaworld.policies import ENV_POLICY_MAP
+from metaworld.policies.policy import Policy
 from metaworld.types import Task as MetaWorldTaskRecord
 
 from benchsuite.registry import TASKS
@@ -36,7 +37,7 @@ DEFAULT_HORIZON = 500
 class MetaWorldEnv(gym.Env):
     """One Meta-World task with the goal observable, goals seeded by the benchmark."""
 
-    metadata: ClassVar[dict] = {"render_modes": []}
+    metadata = {"render_modes": []}  # noqa: RUF012  gymnasium declares it an instance field
 
     def __init__(self, task_name: str, horizon: int = DEFAULT_HORIZON, seed: int = 0):
         self.task_name = task_name
@@ -46,7 +47,9 @@ class MetaWorldEnv(gym.Env):
         self._sim.max_path_length = horizon
         # set_task switches on the observable goal and the task's own setup; the placeholder
         # goal is never used for an episode: every reset sets a sampled or a given goal first.
-        placeholder = self._sim._random_reset_space.low
+        reset_space = self._sim._random_reset_space
+        assert reset_space is not None, "every v3 env has its goal space"
+        placeholder = reset_space.low
         self._sim.set_task(_task_record(task_name, env_cls, placeholder))
         self._sim.seeded_rand_vec = True
         self._sim.seed(seed)
@@ -104,7 +107,8 @@ class MetaWorldTask(Task):
         return list(_eval_goals(self.name, n))
 
     def make_expert(self):
-        policy = ENV_POLICY_MAP[self.name]()
+        policy_class: Callable[[], Policy] = ENV_POLICY_MAP[self.name]  # a concrete one
+        policy = policy_class()
 
         def expert(obs: np.ndarray) -> np.ndarray:
             # Some experts edit the observation in place (door-open shifts the handle position):

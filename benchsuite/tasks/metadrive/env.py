@@ -15,7 +15,6 @@ import socket
 import subprocess
 import sys
 from multiprocessing.connection import Connection
-from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -28,7 +27,7 @@ ANSWER_TIMEOUT_S = 300  # a start (about 3 s) or a step (milliseconds); longer m
 
 
 class MetaDriveEnv(gym.Env):
-    metadata: ClassVar[dict] = {"render_modes": []}
+    metadata = {"render_modes": []}  # noqa: RUF012  gymnasium declares it an instance field
 
     def __init__(self, config: dict, scenarios: range, horizon: int, seed: int = 0):
         self._config = config
@@ -39,8 +38,8 @@ class MetaDriveEnv(gym.Env):
         self.observation_space = gym.spaces.Box(0.0, 1.0, (OBSERVATION_SIZE,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
         self._scenario_rng = np.random.default_rng(seed)
-        self._connection = None
-        self._process = None
+        self._connection: Connection | None = None
+        self._process: subprocess.Popen | None = None
         self.scenario: int | None = None
         self._t = 0
         self._cost = 0.0
@@ -80,16 +79,17 @@ class MetaDriveEnv(gym.Env):
         return self.scenario
 
     def close(self):
-        if self._process is None:
+        process, connection = self._process, self._connection
+        if process is None or connection is None:
             return
         with contextlib.suppress(OSError):  # the child may be gone already
-            self._connection.send(("close",))
+            connection.send(("close",))
         try:
-            self._process.wait(timeout=10)
+            process.wait(timeout=10)
         except subprocess.TimeoutExpired:
-            self._process.kill()
-            self._process.wait()
-        self._connection.close()
+            process.kill()
+            process.wait()
+        connection.close()
         self._process = self._connection = None
 
     def __del__(self):
@@ -97,12 +97,11 @@ class MetaDriveEnv(gym.Env):
             self.close()
 
     def _call(self, command: str, *args):
-        if self._process is None:
-            self._start()
-        self._connection.send((command, *args))
-        return self._receive()
+        connection = self._connection or self._start()
+        connection.send((command, *args))
+        return self._receive(connection)
 
-    def _start(self) -> None:
+    def _start(self) -> Connection:
         # A fresh interpreter, not multiprocessing's spawn: that one re-runs the user's main
         # script in the child, which breaks any script without a __main__ guard.
         ours, theirs = socket.socketpair()
@@ -116,15 +115,17 @@ class MetaDriveEnv(gym.Env):
             theirs.close()
         self._connection = Connection(ours.detach())
         self._connection.send(self._config)
-        shape = self._receive()
+        shape = self._receive(self._connection)
         if tuple(shape) != self.observation_space.shape:
             raise RuntimeError(f"MetaDrive observes {shape}, expected {self.observation_space}")
+        return self._connection
 
-    def _receive(self):
-        if not self._connection.poll(ANSWER_TIMEOUT_S):
+    @staticmethod
+    def _receive(connection: Connection):
+        if not connection.poll(ANSWER_TIMEOUT_S):
             raise RuntimeError(f"MetaDrive did not answer within {ANSWER_TIMEOUT_S} s")
         try:
-            status, payload = self._connection.recv()
+            status, payload = connection.recv()
         except EOFError:
             raise RuntimeError("the MetaDrive process ended unexpectedly") from None
         if status == "error":

@@ -171,7 +171,7 @@ class ExampleHumanConfig(BaseModel):
     kappa: float = Field(0.0, ge=0.0, le=1.0, description="probability of missing a bad proposal")
 
 
-class ExampleHuman(Human):
+class ExampleHuman(Human[ExampleHumanConfig]):
     """A human who steps in, with the task's expert action, whenever the proposal points away
     from the expert's direction (and misses that with probability kappa)."""
 
