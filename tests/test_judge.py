@@ -234,7 +234,7 @@ def test_the_fit_returns_the_known_human_and_holds_on_every_figure(dataset, task
     assert config.false_alarm == figures["false_alarm_hat"]
     assert (config.delay, config.takeover_steps, config.release) == (0, 1, "after")
     assert config.fatigue is None and config.rule == "direction"
-    holds = fit_holds(recording, task, config, seed=1)
+    holds = fit_holds(recording, task, config)
     assert holds["holds"], holds["figures"]
     for name, entry in holds["figures"].items():
         assert entry["within"], name
@@ -246,7 +246,7 @@ def test_takeover_dynamics_are_fitted_from_how_takeovers_end(dataset, task):
     config = fit(recording, task)
     assert config.release == "compliant" and config.release_compliant_steps == 2
     assert config.takeover_steps == 3 and config.delay == 0
-    assert fit_holds(recording, task, config, seed=1)["holds"]
+    assert fit_holds(recording, task, config)["holds"]
 
 
 def test_fatigue_is_fitted_where_the_data_drift_and_needed_to_hold(dataset, task):
@@ -256,7 +256,62 @@ def test_fatigue_is_fitted_where_the_data_drift_and_needed_to_hold(dataset, task
     assert drift["kappa_hat"]["detected"] and drift["kappa_hat"]["slope"] > 0
     config = fit(recording, task)
     assert config.fatigue is not None
-    assert fit_holds(recording, task, config, seed=1)["holds"]
-    rested = config.model_copy(update={"fatigue": None})
-    check = fit_holds(recording, task, rested, seed=1)["figures"]
+    assert fit_holds(recording, task, config)["holds"]
+    rested = fit(recording, task, fatigue=False)
+    assert rested.fatigue is None
+    check = fit_holds(recording, task, rested)["figures"]
+    assert check["epsilon_hat"]["within"] and check["kappa_hat"]["within"]  # on average
     assert not check["epsilon_hat_drift"]["within"] and not check["kappa_hat_drift"]["within"]
+
+
+def fit_table(root: Path) -> str:
+    """The fit-quality tables of docs/humans.md for the HUMANS above (made in `root`):
+    `PYTHONPATH=. python tests/test_judge.py`."""
+    task, lines = TASKS.get(TASK), []
+    keys = ("epsilon", "kappa", "false_alarm", "delay", "takeover_steps", "release")
+    lines += ["| human | " + " | ".join(keys) + " | fatigue |", "|---" * (len(keys) + 2) + "|"]
+    checks = {}
+    for name, (human, seed) in HUMANS.items():
+        recording = make_dataset(root, f"{name}-v0", human, seed=seed)
+        config = fit(recording, task)
+        checks[name] = fit_holds(recording, task, config)
+        truth = {"model": "simulated", **human}
+        true = type(config).model_validate(truth)
+        cells = []
+        for key in keys:
+            mine, fitted = getattr(true, key), getattr(config, key)
+            if key == "release" and fitted == "compliant":
+                mine = f"{mine} {true.release_compliant_steps}"
+                fitted = f"{fitted} {config.release_compliant_steps}"
+            if isinstance(fitted, float):
+                cells.append(f"{mine:g} / {fitted:.3f}")
+            else:
+                cells.append(f"{mine} / {fitted}")
+        fatigue = config.fatigue.model_dump() if config.fatigue else None
+        true_fatigue = true.fatigue.model_dump() if true.fatigue else None
+        cells.append(f"{true_fatigue} / {fatigue}")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    rested = fit(recording, task, fatigue=False)  # the last human's, without fatigue
+    checks[f"{name}, fatigue left out"] = fit_holds(recording, task, rested)
+    lines += ["", "| figure | " + " | ".join(checks) + " |", "|---" * (len(checks) + 1) + "|"]
+    for figure in checks["plain"]["figures"]:
+        cells = []
+        for check in checks.values():
+            entry = check["figures"][figure]
+            if entry["within"] is None:
+                cells.append("none")
+                continue
+            mark = "yes" if entry["within"] else "**no**"
+            cells.append(
+                f"{entry['person']:.3f} / {entry['fitted']:.3f} "
+                f"[{entry['low']:+.3f}, {entry['high']:+.3f}] {mark}"
+            )
+        lines.append(f"| {figure} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        print(fit_table(Path(folder)))

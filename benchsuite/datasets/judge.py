@@ -362,6 +362,9 @@ def minimum_takeover(steps: dict, quantile: float = 0.05) -> int:
     return max(1, int(np.floor(np.quantile(lengths, quantile)))) if len(lengths) else 1
 
 
+DRIFTS = ("epsilon_hat", "kappa_hat")
+"""The drifts that fatigue explains: a rise of either fits it."""
+
 RATES = (0.0005, 0.001, 0.002, 0.005, 0.01, 0.02, 0.05)
 RECOVERIES = (0.0, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.02)
 
@@ -421,22 +424,23 @@ def fit(
     rule: str | None = None,
     threshold: float | None = None,
     windows: int = 5,
+    fatigue: bool | None = None,
 ) -> SimulatedHumanConfig:
     """A simulated human with the person's figures: epsilon, kappa and false_alarm are the
     judge's estimates, delay the most frequent reaction delay, takeover_steps the shortest
     takeover the person ended, release from how takeovers end (`release_reading`), fatigue
-    only where the judge detects a rise of epsilon-hat or kappa-hat over the run."""
+    only where the judge detects a rise of epsilon-hat or kappa-hat over the run (`fatigue`
+    None; True: always fitted, False: never)."""
     steps = judged_steps(recording, task, rule, threshold)
     figures = judge_steps(steps, None, windows)
     delay = figures["delay_read"]
     release, compliant_steps = release_reading(steps)
     epsilon, kappa = figures["epsilon_hat"] or 0.0, figures["kappa_hat"] or 0.0
-    fatigue = None
     drift = figures["drift"]
-    if any(
-        drift[key]["detected"] and drift[key]["slope"] > 0 for key in ("epsilon_hat", "kappa_hat")
-    ):
-        fatigue, epsilon, kappa = fit_fatigue(steps, delay)
+    rising = any(drift[key]["detected"] and drift[key]["slope"] > 0 for key in DRIFTS)
+    tired = None
+    if rising if fatigue is None else fatigue:
+        tired, epsilon, kappa = fit_fatigue(steps, delay)
     return SimulatedHumanConfig(
         epsilon=epsilon,
         kappa=kappa,
@@ -447,7 +451,7 @@ def fit(
         release=release,
         release_compliant_steps=compliant_steps,
         delay=delay,
-        fatigue=fatigue,
+        fatigue=tired,
     )
 
 
@@ -549,7 +553,7 @@ def fit_holds(
     recording: Recording,
     task: Task,
     config: SimulatedHumanConfig,
-    seed: int = 0,
+    seed: int | None = None,
     level: float = 0.95,
     resamples: int = 4000,
 ) -> dict:
@@ -558,7 +562,12 @@ def fit_holds(
     rule of `config`, its delay read), and for each COMPARED figure the difference (fitted
     minus person) gets a percentile bootstrap interval over episodes, both resampled
     together (they share the states). `level` holds for all figures at once (Bonferroni):
-    `within` when the interval holds 0. A figure neither side has (no takeovers) is None."""
+    `within` when the interval holds 0. A figure neither side has (no takeovers) is None.
+    `seed` (the replayed human's draws and the resampling) None: one past the dataset's own
+    seed, never the seed a simulated human collected it with: replaying that human's config
+    with its own seed would repeat its draws and agree by construction."""
+    if seed is None:
+        seed = int(recording.metadata.get("seed") or 0) + 1
     config = with_task_rule(config, task)
     person = judged_steps(recording, task, config.rule, config.threshold)
     fitted = replay(recording, task, config, seed)
