@@ -5,4 +5,5 @@ a suite's `datasets:` section), replayed by the `dataset` human, measured by `da
     store.py    where datasets live, writing them with Minari, reading and checking them
     collect.py  one collection run (an algorithm with a simulated human) into a dataset
     quality.py  the data-quality figures of a dataset
+    judge.py    the person in a dataset, measured; a simulated human fitted to it
 """
