@@ -3,6 +3,7 @@ judge.py): on datasets made by known simulated humans over a stand-in agent on r
 judge recovers their epsilon, kappa, false alarms and delay from the stored states and
 takeover flags alone, the fit returns them, and a replay of the fit reproduces the figures."""
 
+import json
 import math
 from pathlib import Path
 
@@ -21,6 +22,7 @@ from benchsuite.datasets.judge import (
     trend,
 )
 from benchsuite.datasets.store import Recording, read_dataset, write_dataset
+from benchsuite.errors import BadInput
 from benchsuite.humans import make_human
 from benchsuite.inspection import stand_in_agent
 from benchsuite.recording import EpisodeRecorder
@@ -160,7 +162,7 @@ def test_a_trend_detects_a_rising_rate_and_not_a_flat_one():
 # --- judging known simulated humans -----------------------------------------------------------
 
 
-def _agree_with_the_recorded_flags(recording, figures, delay):
+def _agree_with_the_recorded_flags(recording, delay):
     """The judge's decisions are the simulated human's own wherever it decided from agent
     control (the steps it handed control back on aside, and an episode's last `delay` steps,
     whose decisions to step in no takeover shows)."""
@@ -181,7 +183,7 @@ def test_the_judge_recovers_a_known_human_from_the_recorded_states(dataset, task
     assert figures["epsilon_hat"] == pytest.approx(recorded["epsilon_hat"])
     assert figures["intervention_rate"] == pytest.approx(recorded["intervention_rate"])
     assert figures["delay_read"] == 0
-    _agree_with_the_recorded_flags(recording, figures, 0)
+    _agree_with_the_recorded_flags(recording, 0)
     human, _ = HUMANS["plain"]
     decision, _ = decision_flags(recording["takeover"], recording["t"], 0)
     n_undesired = int((decision & recording["agent_violation"]).sum())
@@ -195,6 +197,10 @@ def test_the_judge_recovers_a_known_human_from_the_recorded_states(dataset, task
     lengths = figures["takeover_length_distribution"]
     assert sum(lengths.values()) == figures["takeovers"]
     assert figures["reaction_delay_median"] == 0.0
+    assert json.loads(json.dumps(figures))["takeovers"] == figures["takeovers"]  # --json
+    for bad in ({"rule": "density"}, {"rule": "gap_l2", "threshold": -1.0}, {"windows": 0}):
+        with pytest.raises(BadInput):
+            judge(recording, task, **bad)
 
 
 def test_the_judge_needs_only_who_was_in_control(dataset, task):
@@ -215,7 +221,7 @@ def test_a_delayed_human_s_delay_is_recovered_exactly(dataset, task):
     figures = judge(recording, task)
     assert figures["delay_read"] == 2 and figures["reaction_delay_median"] == 2.0
     assert min(figures["reaction_delay_distribution"]) == 2  # misses only lengthen it
-    _agree_with_the_recorded_flags(recording, figures, 2)
+    _agree_with_the_recorded_flags(recording, 2)
     config = fit(recording, task)
     assert config.delay == 2 and config.release == "after" and config.takeover_steps == 1
     assert config.fatigue is None and config.false_alarm == 0.0

@@ -34,6 +34,7 @@ import math
 import numpy as np
 
 from benchsuite.datasets.store import Recording
+from benchsuite.errors import BadInput
 from benchsuite.humans.rules import make_rule
 from benchsuite.humans.simulated import (
     FatigueConfig,
@@ -63,13 +64,22 @@ def dataset_rule(recording: Recording, task: Task) -> tuple[str, float | None]:
 
 def judged_steps(
     recording: Recording, task: Task, rule: str | None = None, threshold: float | None = None
-) -> dict[str, np.ndarray]:
+) -> dict:
     """The arrays `judge_steps` reads: C(s, proposal) and C(s, executed action) judged again at
-    every step (`rule` None: the dataset's), with `takeover`, `t` and `episode_end`."""
+    every step (`rule` None: the dataset's), with `takeover`, `t` and `episode_end`, and the
+    `rule` and `threshold` they were judged with. A rule that cannot judge the task's actions,
+    or a threshold out of its range, is bad input."""
     if rule is None:
         rule, recorded_threshold = dataset_rule(recording, task)
         threshold = recorded_threshold if threshold is None else threshold
-    check_threshold(rule, threshold)
+    if rule not in task.rules:
+        raise BadInput(
+            f"rule {rule!r} cannot judge the actions of {task.name}; rules: {', '.join(task.rules)}"
+        )
+    try:
+        check_threshold(rule, threshold)
+    except ValueError as error:
+        raise BadInput(str(error)) from None
     judging, advisor = make_rule(rule, threshold), task.make_advisor()
     obs, proposals, executed = recording["obs"], recording["novice_action"], recording["actions"]
     agent_violation = np.zeros(len(recording), dtype=bool)
@@ -221,6 +231,10 @@ def estimate_delay(delays: np.ndarray) -> int:
 def judge_steps(steps: dict, delay: int | None = None, windows: int = 5, gamma: float = 0.99):
     """The judge's figures of judged step arrays (`judged_steps`, or a replay's): see
     `judge`. `delay` None: estimated from the data (`estimate_delay`)."""
+    if windows < 1:
+        raise BadInput(f"windows must be at least 1, got {windows}")
+    if delay is not None and delay < 0:
+        raise BadInput(f"delay must be at least 0, got {delay}")
     takeover, t = steps["takeover"], steps["t"]
     runs = takeover_runs(takeover, t)
     delays = reaction_delays(takeover, steps["agent_violation"], t)
