@@ -228,7 +228,9 @@ def estimate_delay(delays: np.ndarray) -> int:
     return int(np.argmax(np.bincount(defined)))
 
 
-def judge_steps(steps: dict, delay: int | None = None, windows: int = 5, gamma: float = 0.99):
+def judge_steps(
+    steps: dict, delay: int | None = None, windows: int = 5, gamma: float = 0.99
+) -> dict:
     """The judge's figures of judged step arrays (`judged_steps`, or a replay's): see
     `judge`. `delay` None: estimated from the data (`estimate_delay`)."""
     if windows < 1:
@@ -294,7 +296,7 @@ FIGURE_KEYS = (
 )
 
 
-def _figures(record: dict, runs: dict, delays: np.ndarray, gamma: float, full: bool = True):
+def _figures(record: dict, runs: dict, delays: np.ndarray, gamma: float, full: bool = True) -> dict:
     compliance = compliance_figures(record, gamma)
     lengths = runs["length"]
     defined = delays[~np.isnan(delays)]
@@ -472,7 +474,7 @@ def fit(
 # --- checking the fit: a replay of the recorded proposals -----------------------------------
 
 
-def replay(recording: Recording, task: Task, config: SimulatedHumanConfig, seed: int = 0):
+def replay(recording: Recording, task: Task, config: SimulatedHumanConfig, seed: int = 0) -> dict:
     """Judged step arrays (as `judged_steps` gives) of a simulated human with `config` over the
     dataset's recorded states and agent proposals, step by step: an open-loop replay (the
     states are the recorded ones, whatever this human does)."""
