@@ -24,6 +24,7 @@ problem found.
 """
 
 import difflib
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -174,8 +175,10 @@ class Suite(BaseModel):
     @property
     def seed_list(self) -> list[int]:
         """The seeds a plan of the suite runs (the first round's with rounds of seeds)."""
-        rounds = self.seed_rounds
-        return list(range(rounds.min)) if rounds else self.seeds
+        if isinstance(self.seeds, SeedRounds):
+            return list(range(self.seeds.min))
+        assert isinstance(self.seeds, list), "the validator turns a count into a list"
+        return self.seeds
 
     def with_seeds(self, count: int) -> "Suite":
         """The suite with seeds 0 .. count-1 (one round of a suite with rounds of seeds)."""
@@ -206,7 +209,7 @@ class Suite(BaseModel):
         return seeds
 
 
-def load_suite(path: Path | str, overrides: list[str] = ()) -> Suite:
+def load_suite(path: Path | str, overrides: Sequence[str] = ()) -> Suite:
     """Reads, merges (`extends:`), overrides (`--set KEY=VALUE`) and validates a suite."""
     data, lines = read_yaml(Path(path), overrides)
     return validate_suite(data, Path(path), lines)
@@ -215,11 +218,11 @@ def load_suite(path: Path | str, overrides: list[str] = ()) -> Suite:
 def validate_suite(data: dict, path: Path, lines: Lines | None = None) -> Suite:
     lines = lines or {}
     problems: list[str] = []
+    suite: Suite | None = None
     try:
         suite = Suite.model_validate(data)
     except ValidationError as error:
         problems += [describe(problem, path, lines, Suite) for problem in error.errors()]
-        suite = None
     for section, check in (("humans", _check_human), ("algorithms", _check_algorithm)):
         entries = data.get(section)
         if isinstance(entries, dict):
@@ -235,24 +238,29 @@ def validate_suite(data: dict, path: Path, lines: Lines | None = None) -> Suite:
                     message = f"{dotted(where)}: {recipe['algorithm']['algo']} uses no human"
                     found = [locate(path, lines, where, message + ": nothing to record")]
                 problems += found
-    if not problems:
+    if suite is not None and not problems:
         problems += _check_recorded_humans(suite, path, lines)
         problems += _check_rules_fit_tasks(suite, path, lines)
         problems += _check_decide(suite, path, lines)
-    if not problems and not suite.humans:
-        for name, spec in suite.algorithms.items():
-            if algorithm_class(spec).uses_human:
-                problems.append(
-                    locate(
-                        path,
-                        lines,
-                        ("algorithms", name),
-                        f"algorithms.{name}: {spec['algo']} learns from a human; humans: is empty",
-                    )
-                )
-    if problems:
+        if not problems and not suite.humans:
+            problems += _check_humans_given(suite, path, lines)
+    if problems or suite is None:
         raise BadInput("\n".join(problems))
     return suite
+
+
+def _check_humans_given(suite: Suite, path: Path, lines: Lines) -> list[str]:
+    """A suite without humans may only hold algorithms that use none."""
+    return [
+        locate(
+            path,
+            lines,
+            ("algorithms", name),
+            f"algorithms.{name}: {spec['algo']} learns from a human; humans: is empty",
+        )
+        for name, spec in suite.algorithms.items()
+        if algorithm_class(spec).uses_human
+    ]
 
 
 def _check_recorded_humans(suite: Suite, path: Path, lines: dict) -> list[str]:

@@ -12,6 +12,7 @@ line the flag does (`--algorithm.ratoi: unknown key 'ratoi'; did you mean 'ratio
 
 import difflib
 import typing
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +28,7 @@ Lines = dict[tuple, str]
 # ---------------------------------------------------------------------------------- reading
 
 
-def read_yaml(path: Path, overrides: list[str] = ()) -> tuple[dict, Lines]:
+def read_yaml(path: Path, overrides: Sequence[str] = ()) -> tuple[dict, Lines]:
     """The file's data with its `extends:` base merged in and the overrides applied, and
     where each key path is written ('FILE:LINE', or '--set KEY=VALUE')."""
     data, lines = _read_with_extends(path)
@@ -150,7 +151,9 @@ def problems_of(
     return []
 
 
-def describe(problem: dict, path: Path | None, lines: Lines, model, prefix: tuple = ()) -> str:
+def describe(
+    problem: Mapping[str, Any], path: Path | None, lines: Lines, model, prefix: tuple = ()
+) -> str:
     """One problem as 'FILE:LINE: field.path: what was wrong (got X); did you mean ...'."""
     loc = _data_path(problem["loc"], model)
     full = (*prefix, *loc)

@@ -4,7 +4,9 @@
 import argparse
 import json
 import typing
+from typing import Any
 
+from pydantic import BaseModel
 from rich.table import Table
 
 from benchsuite.cli.flags import (
@@ -57,7 +59,11 @@ def _show_entry(name: str, as_json: bool) -> int:
     entries = []
     for registry in found:
         obj = registry.get(name)
-        entry = {"kind": registry.kind, "name": name, "origin": registry.origin(name)}
+        entry: dict[str, Any] = {
+            "kind": registry.kind,
+            "name": name,
+            "origin": registry.origin(name),
+        }
         entry["summary"] = _entry_summary(obj)
         if hasattr(obj, "Config"):
             entry["fields"] = config_fields(obj.Config)
@@ -100,7 +106,7 @@ def config_fields(model) -> list[dict]:
             default, required = None, True
         else:
             default, required = field.get_default(call_default_factory=True), False
-        if hasattr(default, "model_dump"):
+        if isinstance(default, BaseModel):
             default = default.model_dump()
         fields.append(
             {

@@ -4,6 +4,7 @@ they give (mappings, budgets, simulated humans)."""
 import argparse
 import types
 import typing
+from typing import Any
 
 from benchsuite.budget import Budget
 from benchsuite.devices import DEVICES
@@ -86,14 +87,13 @@ def budget_flags(parser: argparse.ArgumentParser) -> None:
     for key, field in Budget.model_fields.items():
         flag = "--" + key.replace("_", "-")
         default = COMMAND_BUDGET.get(key, field.default)
+        text = field.description or key
         if bool in (field.annotation, *typing.get_args(field.annotation)):
             shown = "" if default is None else f" (default: {'on' if default else 'off'})"
-            parser.add_argument(
-                flag, action=argparse.BooleanOptionalAction, help=field.description + shown
-            )
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, help=text + shown)
         else:
             shown = "" if default is None else f" (default: {default})"
-            parser.add_argument(flag, type=positive_int, help=field.description + shown)
+            parser.add_argument(flag, type=positive_int, help=text + shown)
 
 
 def budget_of(args: argparse.Namespace) -> Budget:
@@ -133,6 +133,7 @@ def human_flags(parser: argparse.ArgumentParser) -> None:
         kind = field.annotation
         if isinstance(kind, types.UnionType) or typing.get_origin(kind) is typing.Union:
             kind = next(k for k in typing.get_args(kind) if k is not type(None))  # X | None
+        options: dict[str, Any]
         if typing.get_origin(kind) is typing.Literal:
             options = {"choices": typing.get_args(kind)}
         elif kind in (int, float):

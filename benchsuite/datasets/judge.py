@@ -253,7 +253,9 @@ def judge_steps(
         "episode_end": steps["episode_end"],
     }
     figures = _figures(record, runs, delays, gamma)
-    bounds = np.linspace(0, len(takeover), windows + 1).astype(int) if len(takeover) else []
+    bounds: list[int] = []
+    if len(takeover):
+        bounds = np.linspace(0, len(takeover), windows + 1).astype(int).tolist()
     per_window = []
     for lo, hi in itertools.pairwise(bounds):
         inside = (runs["start"] >= lo) & (runs["start"] < hi)
@@ -356,11 +358,11 @@ def release_reading(steps: dict, share: float = 0.95, chance: float = 0.5) -> tu
     ended = ~runs["cut"]
     if not ended.any() or not takeover.any():
         return "after", 3
-    streaks = []
+    counted = []
     for start, length in zip(runs["start"][ended], runs["length"][ended], strict=True):
         proposals = agent_violation[start : start + length][::-1]
-        streaks.append(int(np.argmax(proposals)) if proposals.any() else length)
-    streaks = np.asarray(streaks)
+        counted.append(int(np.argmax(proposals)) if proposals.any() else length)
+    streaks = np.asarray(counted)
     k = 0
     while (streaks >= k + 1).mean() >= share:
         k += 1
@@ -417,7 +419,7 @@ def fit_fatigue(steps: dict, delay: int) -> tuple[FatigueConfig, float, float]:
     undesired = decision & steps["agent_violation"]
     errors = steps["violation"][takeover].astype(float)
     misses = (~step_in[undesired]).astype(float)
-    best = None
+    best: tuple[float, FatigueConfig, float, float] | None = None
     for rate in RATES:
         for recovery in RECOVERIES:
             loads = workload(takeover, rate, recovery)
@@ -431,6 +433,7 @@ def fit_fatigue(steps: dict, delay: int) -> tuple[FatigueConfig, float, float]:
                     kappa_gain=kappa_gain,
                 )
                 best = (ll_e + ll_k, fatigue, epsilon, kappa)
+    assert best is not None, "RATES and RECOVERIES are not empty"
     return best[1], best[2], best[3]
 
 
@@ -599,7 +602,7 @@ def fit_holds(
     )
     value = {side: compared_figures(part.sum(axis=0)) for side, part in counts.items()}
     tail = (1.0 - level) / len(COMPARED) / 2.0
-    report = {}
+    report: dict[str, dict[str, float | bool | None]] = {}
     for column, name in enumerate(COMPARED):
         mine, theirs = value["person"][column], value["fitted"][column]
         if np.isnan(mine) or np.isnan(theirs):

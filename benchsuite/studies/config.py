@@ -16,6 +16,7 @@ names; exit code 2), `extends:` and `--set` included.
         ratio.human_to_agent: {type: float, low: 0.5, high: 8.0, log: true}
 """
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal
 
@@ -111,10 +112,10 @@ class StudySpec(_Strict):
 
     @property
     def prunes(self) -> bool:
-        return self.pruner.type != "none"
+        return self.pruner is not None and self.pruner.type != "none"
 
 
-def load_study(path: Path | str, overrides: list[str] = ()) -> tuple[Suite, StudySpec]:
+def load_study(path: Path | str, overrides: Sequence[str] = ()) -> tuple[Suite, StudySpec]:
     """(the base suite, the study section) of a study file; every problem at once."""
     path = Path(path)
     data, lines = read_yaml(path, overrides)
@@ -130,7 +131,7 @@ def load_study(path: Path | str, overrides: list[str] = ()) -> tuple[Suite, Stud
                 "section: params, objectives, n_trials; see docs/studies.md)",
             )
         )
-    suite = None
+    suite: Suite | None = None
     try:
         suite = validate_suite(data, path, lines)
     except BadInput as error:
@@ -155,7 +156,7 @@ def load_study(path: Path | str, overrides: list[str] = ()) -> tuple[Suite, Stud
                 f"{len(suite.algorithms)} ({', '.join(suite.algorithms)})",
             )
         )
-    spec = None
+    spec: StudySpec | None = None
     if isinstance(section, dict):
         try:
             spec = StudySpec.model_validate(section)
@@ -163,7 +164,7 @@ def load_study(path: Path | str, overrides: list[str] = ()) -> tuple[Suite, Stud
             problems += [
                 describe(problem, path, lines, StudySpec, ("study",)) for problem in error.errors()
             ]
-    if problems:
+    if problems or suite is None or spec is None:
         raise BadInput("\n".join(problems))
     _check_first_trials(suite, spec, path, lines)
     return suite, spec
@@ -178,7 +179,9 @@ def _check_first_trials(suite: Suite, spec: StudySpec, path: Path, lines: dict) 
     import optuna
 
     ((name, base),) = suite.algorithms.items()
-    checks = [(("algorithms", name), base_values(spec.params, base))] if spec.enqueue_base else []
+    checks: list[tuple[tuple, dict]] = []
+    if spec.enqueue_base:
+        checks.append((("algorithms", name), base_values(spec.params, base)))
     checks += [(("study", "enqueue", i), values) for i, values in enumerate(spec.enqueue)]
     for where, values in checks:
         try:
