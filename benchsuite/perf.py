@@ -27,6 +27,7 @@ from benchsuite.algorithms.pvp import PVP, PVPConfig
 from benchsuite.budget import Budget
 from benchsuite.errors import BadInput
 from benchsuite.humans import make_human
+from benchsuite.records import CurvePoint
 from benchsuite.tasks import Task
 from benchsuite.training import Session
 
@@ -115,15 +116,15 @@ def pvp_window(task: Task, warmup: int, steps: int, seed: int) -> dict:
     budget = Budget(env_steps=warmup + steps, eval_every=warmup, eval_episodes=1)
     marks: dict[int, tuple] = {}
 
-    def mark(point: dict) -> None:  # the timers at the window's two ends
-        marks[point["env_steps"]] = (point, session.time_parts(), algo.updates)
+    def mark(point: CurvePoint) -> None:  # the timers at the window's two ends
+        marks[point.env_steps] = (point, session.time_parts(), algo.updates)
 
     session = Session(task, make_human({}, task, seed), budget, seed, algo, on_evaluation=mark)
     algo.learn(session)
     session.result()
     session.close()
     (start, begun, first), (end, ended, last) = marks[warmup], marks[warmup + steps]
-    seconds = end["train_s"] - start["train_s"]
+    seconds = end.train_s - start.train_s
     parts = {part: ended[part] - begun[part] for part in ("updates", "env", "human")}
     updates = last - first
     if updates == 0:
@@ -133,7 +134,7 @@ def pvp_window(task: Task, warmup: int, steps: int, seed: int) -> dict:
         )
     window = {
         "steps_per_s": steps / seconds,
-        "human_share": (end["human_steps"] - start["human_steps"]) / steps,
+        "human_share": (end.human_steps - start.human_steps) / steps,
         "update_ms": 1e3 * parts["updates"] / updates,
         "env_ms": 1e3 * parts["env"] / steps,
         "human_ms": 1e3 * parts["human"] / steps,

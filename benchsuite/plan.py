@@ -11,8 +11,12 @@ import hashlib
 import json
 from dataclasses import dataclass
 
+from pydantic import BaseModel
+
 from benchsuite import __version__
 from benchsuite.algorithms import algorithm_class, validate_algorithm
+from benchsuite.algorithms.base import AlgorithmConfig
+from benchsuite.budget import Budget
 from benchsuite.config import Suite
 from benchsuite.humans import human_class
 
@@ -85,3 +89,15 @@ def plan(suite: Suite) -> list[RunSpec]:
                         RunSpec(suite.name, task, name, config, human, human_config, seed, recorded)
                     )
     return runs
+
+
+def run_configs(spec: dict) -> tuple[AlgorithmConfig, BaseModel | None, Budget]:
+    """The validated algorithm, human and budget configs of a planned run's spec (`as_dict`).
+    `plan` validated them; this is their one re-validation, where the spec arrives in a worker
+    process (or a Ray task) as plain data (and spec.yaml records it)."""
+    human = spec["human"]
+    return (
+        validate_algorithm(spec["algorithm"]),
+        None if human is None else human_class(human).Config.model_validate(human),
+        Budget(**spec["budget"]),
+    )

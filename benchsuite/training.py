@@ -21,9 +21,10 @@ from dataclasses import dataclass, field
 import gymnasium as gym
 import numpy as np
 import torch
+from pydantic import BaseModel
 
-from benchsuite.algorithms import algorithm_class, make_algorithm
-from benchsuite.algorithms.base import CPU
+from benchsuite.algorithms import algorithm_class, validate_algorithm
+from benchsuite.algorithms.base import CPU, AlgorithmConfig
 from benchsuite.budget import Budget
 from benchsuite.control import SharedControl, Transition
 from benchsuite.evaluation import (
@@ -33,8 +34,9 @@ from benchsuite.evaluation import (
     mean_return,
     success_rate,
 )
-from benchsuite.humans import Human, make_human
+from benchsuite.humans import Human, human_class, make_human
 from benchsuite.recording import EpisodeRecorder
+from benchsuite.records import CurvePoint
 from benchsuite.tasks import Task
 
 
@@ -52,7 +54,7 @@ buffers, the session's own work)."""
 
 @dataclass
 class RunResult:
-    curve: list[dict]
+    curve: list[CurvePoint]
     train_log: list[dict]
     compliance: dict | None  # figures of the whole run (None without a human)
     env_steps: int
@@ -109,7 +111,7 @@ class Session:
         self.on_progress = on_progress  # called as (env steps, last success) now and then
         self.on_evaluation = on_evaluation  # called with each new point of the curve
         self.env_steps = 0
-        self.curve: list[dict] = []
+        self.curve: list[CurvePoint] = []
         self.train_log: list[dict] = []
         self.episodes: list[dict] = []
         self.train_cost = 0.0 if task.has_cost else None
@@ -160,7 +162,7 @@ class Session:
         if self.budget.evaluates_at(self.env_steps):
             self._evaluate()
         if self.on_progress is not None and self.env_steps % 250 == 0:
-            self.on_progress(self.env_steps, self.curve[-1]["success"] if self.curve else None)
+            self.on_progress(self.env_steps, self.curve[-1].success if self.curve else None)
         if action is not None and not np.isfinite(action).all():
             raise TrainingDiverged(f"non-finite action {action} at env step {self.env_steps}")
         obs = self.obs
@@ -213,7 +215,7 @@ class Session:
         self.train_log.append({"env_steps": self.env_steps, **values})
 
     def _evaluate(self) -> None:
-        if self.curve and self.curve[-1]["env_steps"] == self.env_steps:
+        if self.curve and self.curve[-1].env_steps == self.env_steps:
             return
         with self.timing("evaluation"), torch.no_grad():
             if self._eval_env is None:
@@ -233,18 +235,18 @@ class Session:
             human_steps - self._last_point[1],
         )
         self.curve.append(
-            {
-                "env_steps": self.env_steps,
-                "success": success_rate(results),
-                "return": mean_return(results),
-                "human_steps": human_steps if self.human is not None else None,
-                "intervention_rate": (human_since / steps_since if steps_since else None)
+            CurvePoint(
+                env_steps=self.env_steps,
+                success=success_rate(results),
+                mean_return=mean_return(results),
+                human_steps=human_steps if self.human is not None else None,
+                intervention_rate=(human_since / steps_since if steps_since else None)
                 if self.human is not None
                 else None,
-                "train_s": train_s,
-                **({"cost": mean_cost(results)} if self.task.has_cost else {}),
-                **self.algorithm.curve_extras(),
-            }
+                train_s=train_s,
+                cost=mean_cost(results) if self.task.has_cost else None,
+                extras=self.algorithm.curve_extras(),
+            )
         )
         self._last_point = (self.env_steps, human_steps)
         if self.on_evaluation is not None:
@@ -287,8 +289,8 @@ class Session:
 
 def train(
     task: Task,
-    algorithm_spec: dict,
-    human_spec: dict | None,
+    algorithm_config: AlgorithmConfig | dict,
+    human_config: BaseModel | dict | None,
     budget: Budget,
     seed: int,
     gamma: float = 0.99,
@@ -302,21 +304,26 @@ def train(
     `on_evaluation` sees each point of the curve as it is made (and may stop the run by
     raising). A recorded human's dataset is preloaded into the algorithm first; `record`
     keeps every step (the result's `recorded` episodes, for a dataset). `device` holds the
-    torch learners' networks (`resolve_device`)."""
+    torch learners' networks (`resolve_device`).
+
+    The configs are a run's, validated once and passed on as they are (`plan` validates a
+    suite's, `plan.run_configs` a worker's spec); a mapping (tests, the Python API) is
+    validated here. No human config, for an algorithm that uses one: the default simulated
+    human."""
     torch.set_num_threads(1)
     if device.type == "cuda":  # deterministic cuBLAS needs a fixed workspace (torch < 2.10)
         os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")
     torch.use_deterministic_algorithms(True)  # a rerun on one machine gives the same numbers
     torch.manual_seed(seed)
     np.random.seed(seed)
+    if not isinstance(algorithm_config, AlgorithmConfig):
+        algorithm_config = validate_algorithm(algorithm_config)
+    cls = algorithm_class({"algo": algorithm_config.algo})
     env = task.make_env(seed, budget.horizon)
-    algorithm = make_algorithm(
-        algorithm_spec, env.observation_space, env.action_space, seed, device=device
-    )
+    algorithm = cls(algorithm_config, env.observation_space, env.action_space, seed, device)
     env.close()
-    uses_human = algorithm_class(algorithm_spec).uses_human
-    budget = budget.for_algorithm(uses_human)
-    human = make_human(human_spec or {}, task, seed) if uses_human else None
+    budget = budget.for_algorithm(cls.uses_human)
+    human = _human(human_config, task, seed) if cls.uses_human else None
     if human is not None and human.recording is not None:
         algorithm.preload(human.recording)
     session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation, record)
@@ -325,3 +332,10 @@ def train(
         return algorithm, session.result(gamma)
     finally:
         session.close()
+
+
+def _human(config: BaseModel | dict | None, task: Task, seed: int) -> Human:
+    """The run's human, from its validated config (a mapping is validated first)."""
+    if not isinstance(config, BaseModel):
+        return make_human(config or {}, task, seed)
+    return human_class({"model": getattr(config, "model", "simulated")})(config, task, seed)

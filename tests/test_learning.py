@@ -28,8 +28,8 @@ def test_bc_from_2000_human_steps_solves_reach(seed):
     budget = Budget(env_steps=2000, eval_every=1000, eval_episodes=10)
     _, result = train(TASKS.get(REACH), {"algo": "bc", "demo_steps": 2000}, {}, budget, seed)
     assert result.compliance["human_steps"] == 2000
-    assert result.curve[-1]["env_steps"] == 2000
-    assert result.curve[-1]["success"] >= 0.8, result.curve
+    assert result.curve[-1].env_steps == 2000
+    assert result.curve[-1].success >= 0.8, result.curve
 
 
 def test_hg_dagger_solves_reach_and_the_human_stops_stepping_in():
@@ -42,10 +42,10 @@ def test_hg_dagger_solves_reach_and_the_human_stops_stepping_in():
     spec = {"algo": "hg_dagger", "initial_demo_steps": 500}
     curves = [train(TASKS.get(REACH), spec, {}, budget, seed)[1].curve for seed in (0, 1)]
     for curve in curves:
-        assert curve[-1]["env_steps"] == 5000
-        assert curve[-1]["success"] >= 0.5, curve
-        assert curve[-1]["intervention_rate"] <= 0.1, curve
-    assert sum(curve[-1]["success"] for curve in curves) / len(curves) >= 0.6, curves
+        assert curve[-1].env_steps == 5000
+        assert curve[-1].success >= 0.5, curve
+        assert curve[-1].intervention_rate <= 0.1, curve
+    assert sum(curve[-1].success for curve in curves) / len(curves) >= 0.6, curves
 
 
 IMPERFECT = {"epsilon": 0.05, "kappa": 0.1}
@@ -73,16 +73,16 @@ def test_the_default_pvp_learns_reach_while_the_human_steps_back(seed, default_p
     """A best success of at least 0.8, a final one of at least 0.5, and the human's share of
     steps in the last fifth of training at most half that of the first fifth."""
     curve = default_pvp_curves[seed]
-    assert [point["env_steps"] for point in curve] == [0, 2000, 4000, 6000, 8000, 10000]
-    assert max(point["success"] for point in curve) >= 0.8, curve
-    assert curve[-1]["success"] >= 0.5, curve
-    first_fifth, last_fifth = curve[1]["intervention_rate"], curve[-1]["intervention_rate"]
+    assert [point.env_steps for point in curve] == [0, 2000, 4000, 6000, 8000, 10000]
+    assert max(point.success for point in curve) >= 0.8, curve
+    assert curve[-1].success >= 0.5, curve
+    first_fifth, last_fifth = curve[1].intervention_rate, curve[-1].intervention_rate
     assert last_fifth <= first_fifth / 2, curve
 
 
 def test_the_default_pvp_learns_reach_over_its_seeds(default_pvp_curves):
     """The mean final success over the seeds is at least 0.6."""
-    finals = [curve[-1]["success"] for curve in default_pvp_curves.values()]
+    finals = [curve[-1].success for curve in default_pvp_curves.values()]
     assert sum(finals) / len(finals) >= 0.6, finals
 
 
@@ -96,6 +96,6 @@ def test_the_shipped_pvp_learns_reach_while_the_human_steps_back():
         TASKS.get(REACH), shipped, IMPERFECT, Budget(env_steps=10_000, eval_every=2_000), seed=0
     )
     curve = result.curve
-    first_fifth, last_fifth = curve[1]["intervention_rate"], curve[-1]["intervention_rate"]
+    first_fifth, last_fifth = curve[1].intervention_rate, curve[-1].intervention_rate
     assert last_fifth <= first_fifth / 2, curve
-    assert curve[-1]["success"] >= 0.5, curve
+    assert curve[-1].success >= 0.5, curve

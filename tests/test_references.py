@@ -25,10 +25,10 @@ def test_the_expert_alone_solves_reach(reach):
     result = session.result()
     assert session.env_steps == result.env_steps == 500
     assert session.human_steps == 0
-    assert [point["env_steps"] for point in result.curve] == [0, 500]
+    assert [point.env_steps for point in result.curve] == [0, 500]
     for point in result.curve:
-        assert point["success"] == 1.0
-        assert point["human_steps"] is None and point["intervention_rate"] is None
+        assert point.success == 1.0
+        assert point.human_steps is None and point.intervention_rate is None
     assert result.compliance is None
     assert result.episodes and all(episode["success"] for episode in result.episodes)
     action = algo.act(session.obs)
@@ -45,7 +45,7 @@ def test_td3_trains_inside_the_session(reach):
     assert session.env_steps == result.env_steps == 300
     assert algo.model.num_timesteps == 300
     assert algo.model._n_updates > 0  # gradient steps after learning_starts
-    assert [point["env_steps"] for point in result.curve] == [0, 300]
+    assert [point.env_steps for point in result.curve] == [0, 300]
     # the session's episodes are SB3's: 300 steps at horizon 50
     assert [episode["env_steps"] for episode in result.episodes] == [50, 100, 150, 200, 250, 300]
     assert result.compliance is None

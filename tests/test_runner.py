@@ -15,6 +15,7 @@ from conftest import run_cli
 
 from benchsuite.config import load_suite
 from benchsuite.plan import plan
+from benchsuite.records import RunSummary, read_summary, write_summary
 
 TINY = [
     "--set",
@@ -156,6 +157,9 @@ def test_a_suite_runs_on_two_workers_writes_its_files_and_resumes(tmp_path):
         }
         summary = json.loads((run / "summary.json").read_text())
         assert set(summary) >= SUMMARY_KEYS and summary["status"] == "done"
+        copy = tmp_path / "copy" / run.name  # read -> RunSummary -> write: the same bytes
+        write_summary(copy, read_summary(run))
+        assert (copy / "summary.json").read_bytes() == (run / "summary.json").read_bytes()
         assert summary["env_steps"] == 300
         time_s = summary["time_s"]  # the wall time by part, every part measured
         assert list(time_s) == ["updates", "env", "human", "evaluation", "other"]
@@ -288,6 +292,10 @@ def test_the_executions_log_survives_a_line_cut_short_and_counts_only_runs_train
     from benchsuite.files import append_json_line, read_json_lines
     from benchsuite.runner.execute import Outcome
 
+    def summary(run_id: str, status: str, wall_s: float | None = None) -> RunSummary:
+        labels = {"suite": "t", "algorithm": "a", "algo": "pvp", "task": "reach-v3", "seed": 0}
+        return RunSummary(run_id=run_id, human=None, status=status, wall_s=wall_s, **labels)
+
     log = tmp_path / "executions.jsonl"
     append_json_line(log, {"n": 1})
     with log.open("a") as file:  # a command killed while it wrote its line
@@ -299,9 +307,9 @@ def test_the_executions_log_survives_a_line_cut_short_and_counts_only_runs_train
     # the runs could use 2 of the workers
     outcome = Outcome(
         [
-            {"run_id": "a", "status": "done", "wall_s": 6.0},
-            {"run_id": "b", "status": "failed", "wall_s": 4.0},
-            {"run_id": "c", "status": "claimed"},
+            summary("a", "done", 6.0),
+            summary("b", "failed", 4.0),
+            summary("c", "claimed"),
         ],
         workers=4,
         wall_s=10.0,

@@ -293,7 +293,7 @@ def test_a_task_s_safety_cost_is_summed_over_training_and_each_evaluation():
             obs, _, _, _, info = env.step(algorithm.act(obs))
             total += info["cost"]
         costs.append(total)
-    assert result.curve[-1]["cost"] == pytest.approx(np.mean(costs)) and max(costs) > 0
+    assert result.curve[-1].cost == pytest.approx(np.mean(costs)) and max(costs) > 0
     assert 0 < result.train_cost <= 120  # |action| <= 1
     plain = train(TASKS.get("reach-v3"), {"algo": "expert"}, None, budget, seed=0)[1]
-    assert plain.train_cost is None and "cost" not in plain.curve[-1]
+    assert plain.train_cost is None and "cost" not in plain.curve[-1].row()

@@ -17,6 +17,7 @@ from test_report import report_json
 
 from benchsuite.config import Comparison, load_suite
 from benchsuite.plan import plan
+from benchsuite.records import RunSummary
 from benchsuite.report.comparisons import compare
 from benchsuite.report.stats import (
     BOOTSTRAP_REPS,
@@ -79,21 +80,24 @@ def test_verdicts_on_a_clearly_better_and_an_equal_algorithm():
     assert shuffled["diff"] == 0.0 and shuffled["diff_low"] < 0 < shuffled["diff_high"]
 
 
-def _summaries(cells: dict[str, np.ndarray]) -> list[dict]:
+def _summaries(cells: dict[str, np.ndarray]) -> list[RunSummary]:
     return _cells_summaries(cells, TASKS)
 
 
-def _cells_summaries(cells: dict[str, np.ndarray], tasks: list[str]) -> list[dict]:
+def _cells_summaries(cells: dict[str, np.ndarray], tasks: list[str]) -> list[RunSummary]:
     """Finished runs with these (seeds, tasks) score matrices, one per algorithm."""
     return [
-        {
-            "algorithm": name,
-            "human": "h",
-            "task": task,
-            "seed": seed,
-            "status": "done",
-            "final_success": float(matrix[seed, t]),
-        }
+        RunSummary(
+            run_id=f"{task}.{name}.h.s{seed}",
+            suite="t",
+            algorithm=name,
+            algo="pvp",
+            human="h",
+            task=task,
+            seed=seed,
+            status="done",
+            final_success=float(matrix[seed, t]),
+        )
         for name, matrix in cells.items()
         for seed in range(len(matrix))
         for t, task in enumerate(tasks)
@@ -142,7 +146,7 @@ def test_no_verdict_from_fewer_differing_pairs_than_a_sign_flip_test_needs():
     assert entry["verdict"] == "unresolved" and entry["why"] == "too few differing pairs: 3 < 6"
     assert entry["seeds_needed"] == 6  # the seeds of the one task that a verdict needs at least
     # the same differences on enough pairs decide
-    many = [{**s, "seed": s["seed"] + 3 * k} for k in range(3) for s in summaries]
+    many = [s.model_copy(update={"seed": s.seed + 3 * k}) for k in range(3) for s in summaries]
     (entry,), _ = compare(many, [Comparison(algorithm="a", vs="b")])
     assert entry["verdict"] == "better" and entry["why"] is None
     # tied pairs have no sign: 4 differing pairs and 4 ties at 1.0 are still too few

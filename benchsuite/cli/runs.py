@@ -134,8 +134,8 @@ def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> in
         highlight=False,
     )
     for summary in outcome.summaries:
-        if summary["status"] == "failed":
-            errors.print(f"[red]failed[/] {summary['run_id']}: {summary.get('error')}")
+        if summary.status == "failed":
+            errors.print(f"[red]failed[/] {summary.run_id}: {summary.error}")
     return 1 if outcome.count("failed") else 0
 
 
@@ -195,14 +195,14 @@ def cmd_train(args: argparse.Namespace) -> int:
     task = TASKS.get(args.task)
     algorithm = parse_mapping(args.algorithm, "--algorithm")
     human = parse_mapping(args.human, "--human") if args.human else {}
-    validate_algorithm(algorithm, "--algorithm")
+    algorithm_config = validate_algorithm(algorithm, "--algorithm")
     make_human(human, task, args.seed)  # validates before training
     budget = budget_of(args)
     device = resolve_device(args.device)
     with console.status(
         f"training {algorithm['algo']} on {task.name}, seed {args.seed}, on {device}"
     ):
-        model, result = train(task, algorithm, human, budget, args.seed, device=device)
+        model, result = train(task, algorithm_config, human, budget, args.seed, device=device)
     if args.save:
         console.print(f"policy saved to {model.save(Path(args.save))}")
     report = {
@@ -215,7 +215,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         "wall_s": result.wall_s,
         "train_s": result.train_s,
         "time_s": result.time_s,
-        "curve": result.curve,
+        "curve": [point.row() for point in result.curve],
         "compliance": result.compliance,
     }
     if args.json:
@@ -225,11 +225,12 @@ def cmd_train(args: argparse.Namespace) -> int:
         title=f"{algorithm['algo']} on {task.name}, seed {args.seed}: evaluation curve "
         f"({budget.eval_episodes} fixed goals, agent alone)"
     )
-    columns = [key for key in result.curve[0] if key != "train_s"]
+    rows = [point.row() for point in result.curve]
+    columns = [key for key in rows[0] if key != "train_s"]
     for column in columns:
         table.add_column(column, justify="right")
-    for point in result.curve:
-        table.add_row(*(fmt(point[key]) for key in columns))
+    for row in rows:
+        table.add_row(*(fmt(row[key]) for key in columns))
     console.print(table)
     if result.compliance:
         console.print(
@@ -249,12 +250,12 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from benchsuite.evaluation import mean_return, success_rate
+    from benchsuite.records import read_summary
     from benchsuite.saved import evaluate_saved
 
     run_dir = Path(args.run)
     episodes, seconds = evaluate_saved(run_dir, args.episodes, args.until_success, args.goals)
-    summary_file = run_dir / "summary.json"
-    recorded = json.loads(summary_file.read_text()) if summary_file.is_file() else {}
+    recorded = read_summary(run_dir)
     report = {
         "run": str(run_dir),
         "episodes": len(episodes),
@@ -263,7 +264,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         "steps": sum(episode.length for episode in episodes),
         "seconds": seconds,
         "goals": args.goals,
-        "run_final_success": recorded.get("final_success"),
+        "run_final_success": recorded.final_success if recorded else None,
         "per_episode": [dataclasses.asdict(episode) for episode in episodes],
     }
     if args.json:

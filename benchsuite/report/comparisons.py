@@ -20,6 +20,7 @@ import numpy as np
 
 from benchsuite.config import Comparison, Decide
 from benchsuite.errors import BadInput
+from benchsuite.records import RunSummary
 from benchsuite.report.stats import fewest_pairs, paired_difference, seeds_needed, verdict
 
 
@@ -63,18 +64,21 @@ def correction(alpha: float, comparisons: int, looks: int) -> dict:
     }
 
 
-def scores_by_cell(summaries: list[dict]) -> dict[tuple, dict[tuple, float]]:
+def scores_by_cell(summaries: list[RunSummary]) -> dict[tuple, dict[tuple, float]]:
     """{(algorithm, human): {(task, seed): final success}} over the finished runs."""
     cells: dict[tuple, dict[tuple, float]] = defaultdict(dict)
     for summary in summaries:
-        if summary["status"] == "done":
-            key = (summary["algorithm"], summary["human"])
-            cells[key][(summary["task"], summary["seed"])] = summary["final_success"]
+        if summary.status == "done":
+            key = (summary.algorithm, summary.human)
+            cells[key][(summary.task, summary.seed)] = summary.final_success
     return cells
 
 
 def compare(
-    summaries: list[dict], comparisons: list[Comparison], alpha: float = 0.05, looks: int = 1
+    summaries: list[RunSummary],
+    comparisons: list[Comparison],
+    alpha: float = 0.05,
+    looks: int = 1,
 ) -> tuple[list[dict], dict]:
     """(one entry per comparison and human, the correction used)."""
     cells = scores_by_cell(summaries)

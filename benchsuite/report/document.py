@@ -6,6 +6,7 @@ import subprocess
 from pathlib import Path
 
 from benchsuite.config import Comparison
+from benchsuite.records import RunSummary
 from benchsuite.report.comparisons import compare
 from benchsuite.report.leaderboard import (
     COLUMNS,
@@ -39,14 +40,14 @@ def build_report(
     entries, correction = (
         compare(summaries, comparisons, alpha, looks) if comparisons else ([], None)
     )
-    done = [s for s in summaries if s["status"] == "done"]
+    done = [s for s in summaries if s.status == "done"]
     return {
         "title": _title(results, summaries),
         "results": str(results),
-        "suite": summaries[0].get("suite"),
+        "suite": summaries[0].suite,
         "runs": len(summaries),
-        "tasks": sorted({s["task"] for s in summaries}),
-        "seeds": sorted({s["seed"] for s in done}),
+        "tasks": sorted({s.task for s in summaries}),
+        "seeds": sorted({s.seed for s in done}),
         "humans": _humans(runs),
         "leaderboard": rows,
         "comparisons": entries,
@@ -83,7 +84,7 @@ def _humans(runs: list[Run]) -> list[str]:
     """Each human of the runs, named and described from its resolved config."""
     described = {}
     for run in runs:
-        human, label = (run.spec or {}).get("human"), run.summary["human"]
+        human, label = (run.spec or {}).get("human"), run.summary.human
         if not human or label is None:
             continue
         if human.get("model") == "simulated":
@@ -94,9 +95,9 @@ def _humans(runs: list[Run]) -> list[str]:
     return [described[label] for label in sorted(described)]
 
 
-def _title(results: Path, summaries: list[dict]) -> str:
-    seeds = len({s["seed"] for s in summaries})
-    tasks = sorted({s["task"] for s in summaries})
+def _title(results: Path, summaries: list[RunSummary]) -> str:
+    seeds = len({s.seed for s in summaries})
+    tasks = sorted({s.task for s in summaries})
     return (
         f"{results.name}: {len(summaries)} runs, {len(tasks)} tasks ({', '.join(tasks)}), "
         f"{seeds} seeds; IQM of final success over runs x tasks, 95% stratified bootstrap"

@@ -8,6 +8,7 @@ from collections import defaultdict
 
 import numpy as np
 
+from benchsuite.records import RunSummary
 from benchsuite.report.stats import iqm_with_interval
 
 COLUMNS = {
@@ -67,48 +68,48 @@ MEANS = (
 )
 
 
-def score_matrix(runs: list[dict]) -> np.ndarray:
+def score_matrix(runs: list[RunSummary]) -> np.ndarray:
     """(seeds, tasks) of final success, over the seeds that every task has."""
     by_task: dict[str, dict[int, float]] = defaultdict(dict)
     for run in runs:
-        by_task[run["task"]][run["seed"]] = run["final_success"]
+        by_task[run.task][run.seed] = run.final_success
     seeds = sorted(set.intersection(*(set(seeds) for seeds in by_task.values())))
     return np.array([[by_task[task][seed] for task in sorted(by_task)] for seed in seeds])
 
 
-def several_humans(summaries: list[dict]) -> bool:
-    return len({s["human"] for s in summaries if s["human"] is not None}) > 1
+def several_humans(summaries: list[RunSummary]) -> bool:
+    return len({s.human for s in summaries if s.human is not None}) > 1
 
 
-def _groups(summaries: list[dict]) -> dict[tuple, list[dict]]:
+def _groups(summaries: list[RunSummary]) -> dict[tuple, list[RunSummary]]:
     """Runs by (algorithm, human); the human only where the results hold several."""
     several = several_humans(summaries)
-    groups: dict[tuple, list[dict]] = defaultdict(list)
+    groups: dict[tuple, list[RunSummary]] = defaultdict(list)
     for summary in summaries:
-        groups[(summary["algorithm"], summary["human"] if several else None)].append(summary)
+        groups[(summary.algorithm, summary.human if several else None)].append(summary)
     return groups
 
 
-def _mean(runs: list[dict], key: str) -> float | None:
-    values = [run[key] for run in runs if run.get(key) is not None]
+def _figures(runs: list[RunSummary], name: str) -> list:
+    """The runs' figure `name` (a field of RunSummary), where they have it."""
+    return [value for value in (getattr(run, name) for run in runs) if value is not None]
+
+
+def _mean(runs: list[RunSummary], name: str) -> float | None:
+    values = _figures(runs, name)
     return float(np.mean(values)) if values else None
 
 
-def _share_true(runs: list[dict], key: str) -> float | None:
-    checked = [run[key] for run in runs if run.get(key) is not None]
-    return float(np.mean(checked)) if checked else None
-
-
-def leaderboard(summaries: list[dict]) -> list[dict]:
+def leaderboard(summaries: list[RunSummary]) -> list[dict]:
     rows = []
     for (algorithm, human), runs in _groups(summaries).items():
-        done = [run for run in runs if run["status"] == "done"]
+        done = [run for run in runs if run.status == "done"]
         row = dict.fromkeys(COLUMNS)
         row.update(
             algorithm=algorithm,
             human=human,
             runs=len(done),
-            failed=sum(run["status"] == "failed" for run in runs),
+            failed=sum(run.status == "failed" for run in runs),
         )
         if done:
             row["iqm_success"], row["ci_low"], row["ci_high"] = iqm_with_interval(
@@ -116,8 +117,8 @@ def leaderboard(summaries: list[dict]) -> list[dict]:
             )
             row.update({key: _mean(done, key) for key in MEANS})
             row["mean_return"] = _mean(done, "final_return")
-            row["bound_held"] = _share_true(done, "bound_holds")
-            row["bound_discounted_held"] = _share_true(done, "bound_discounted_holds")
+            row["bound_held"] = _mean(done, "bound_holds")  # the share of runs where it held
+            row["bound_discounted_held"] = _mean(done, "bound_discounted_holds")
         rows.append(row)
     unused = [key for key in SHOWN_WHERE_NONZERO if not any(row[key] for row in rows)]
     unused += [key for key in SHOWN_WHERE_MEASURED if all(row[key] is None for row in rows)]
@@ -130,15 +131,15 @@ def leaderboard(summaries: list[dict]) -> list[dict]:
     return rows
 
 
-def per_task(summaries: list[dict]) -> list[dict]:
+def per_task(summaries: list[RunSummary]) -> list[dict]:
     """One entry per (algorithm, human, task): the mean and IQM of final success over its seeds
     with the IQM's 95% bootstrap interval, and each seed's value in seed order."""
     entries = []
     for (algorithm, human), runs in sorted(_groups(summaries).items(), key=_group_order):
-        done = [run for run in runs if run["status"] == "done"]
-        for task in sorted({run["task"] for run in done}):
-            on_task = sorted((r for r in done if r["task"] == task), key=lambda r: r["seed"])
-            values = [run["final_success"] for run in on_task]
+        done = [run for run in runs if run.status == "done"]
+        for task in sorted({run.task for run in done}):
+            on_task = sorted((r for r in done if r.task == task), key=lambda r: r.seed)
+            values = [run.final_success for run in on_task]
             iqm, low, high = iqm_with_interval(np.array(values)[:, None])
             entries.append(
                 {
@@ -149,23 +150,23 @@ def per_task(summaries: list[dict]) -> list[dict]:
                     "iqm": iqm,
                     "iqm_low": low,
                     "iqm_high": high,
-                    "seeds": [run["seed"] for run in on_task],
+                    "seeds": [run.seed for run in on_task],
                     "values": values,
                 }
             )
     return entries
 
 
-def human_share(summaries: list[dict]) -> list[dict]:
+def human_share(summaries: list[RunSummary]) -> list[dict]:
     """Per (algorithm, human, task): the human's share of the steps in the first and the last
     fifth of training, mean over the seeds and each seed's in seed order (runs with a human)."""
     entries = []
     for (algorithm, human), runs in sorted(_groups(summaries).items(), key=_group_order):
-        done = [r for r in runs if r["status"] == "done" and r.get("intervention_rate_by_fifth")]
-        for task in sorted({run["task"] for run in done}):
-            on_task = sorted((r for r in done if r["task"] == task), key=lambda r: r["seed"])
-            first = [run["intervention_rate_by_fifth"][0] for run in on_task]
-            last = [run["intervention_rate_by_fifth"][-1] for run in on_task]
+        done = [r for r in runs if r.status == "done" and r.intervention_rate_by_fifth]
+        for task in sorted({run.task for run in done}):
+            on_task = sorted((r for r in done if r.task == task), key=lambda r: r.seed)
+            first = [run.intervention_rate_by_fifth[0] for run in on_task]
+            last = [run.intervention_rate_by_fifth[-1] for run in on_task]
             entries.append(
                 {
                     "algorithm": algorithm,
@@ -173,7 +174,7 @@ def human_share(summaries: list[dict]) -> list[dict]:
                     "task": task,
                     "first_fifth": float(np.mean(first)),
                     "last_fifth": float(np.mean(last)),
-                    "seeds": [run["seed"] for run in on_task],
+                    "seeds": [run.seed for run in on_task],
                     "first_fifth_by_seed": first,
                     "last_fifth_by_seed": last,
                 }

@@ -41,7 +41,7 @@ def make_report(
     document.default_out). `drawing` wraps the drawing of the plots (a progress display)."""
     runs, notes = choose_runs(results, suite, latest)
     rounds = read_rounds(results)
-    algorithms = sorted({run.summary["algorithm"] for run in runs})
+    algorithms = sorted({run.summary.algorithm for run in runs})
     comparisons, alpha, looks = design(list(vs), suite, rounds, algorithms)
     reference = None
     if baseline:

@@ -46,7 +46,7 @@ DIAGNOSTICS = ("q_human", "q_agent", "td_loss", "proxy_loss", "bc_loss", "ratio"
 
 
 def write_plots(out: Path, runs: list[Run], report: dict) -> list[Path]:
-    done = [run for run in runs if run.summary["status"] == "done"]
+    done = [run for run in runs if run.summary.status == "done"]
     if not done:
         return []
     out.mkdir(parents=True, exist_ok=True)
@@ -83,10 +83,14 @@ class _Figures:
         self.title = f"{report['suite'] or out.name}: {humans}; {span} ({len(seeds)})"
 
     def label(self, row: dict) -> str:
-        return f"{row['algorithm']} / {row['human']}" if self.several else row["algorithm"]
+        """A leaderboard row's label in the plots."""
+        return self._label(row["algorithm"], row["human"])
 
     def label_of(self, run: Run) -> str:
-        return self.label(run.summary)
+        return self._label(run.summary.algorithm, run.summary.human)
+
+    def _label(self, algorithm: str, human: str | None) -> str:
+        return f"{algorithm} / {human}" if self.several else algorithm
 
     def by_label(self, runs: list[Run] | None = None) -> dict[str, list[Run]]:
         groups: dict[str, list[Run]] = defaultdict(list)
@@ -193,7 +197,7 @@ class _Figures:
                 budget = runs[0].spec["budget"]["env_steps"] if runs[0].spec else x[-1]
                 if x[-1] < budget:  # demonstrations only: the learner trains no further
                     ax.hlines(mean[-1], x[-1], budget, colors=color, linestyles="--")
-                    if runs[0].summary.get("intervention_rate") == 1.0:
+                    if runs[0].summary.intervention_rate == 1.0:
                         ax.annotate(
                             f"{label}: {x[-1]:.0f} demonstration steps",
                             (x[-1], mean[-1]),
@@ -212,7 +216,7 @@ class _Figures:
         return self._save(figure, f"{metric}_curve.png", axes, labels)
 
     def success_vs_human_steps(self) -> Path | None:
-        human_runs = [r for r in self.curved if r.summary.get("intervention_rate") is not None]
+        human_runs = [r for r in self.curved if r.summary.intervention_rate is not None]
         if not human_runs:
             return None
         figure, axes = self._panels(len(self.tasks))
@@ -220,7 +224,7 @@ class _Figures:
             for label, runs in self.by_label([r for r in human_runs if r.task == task]).items():
                 for run in runs:
                     curve = read_curve(run.path)
-                    dataset = run.summary.get("dataset_human_steps") or 0
+                    dataset = run.summary.dataset_human_steps or 0
                     ax.plot(
                         curve["human_steps"] + dataset,
                         curve["success"],
@@ -234,7 +238,7 @@ class _Figures:
         return self._save(figure, "success_vs_human_steps.png", axes, labels)
 
     def human_share(self) -> Path | None:
-        online = [r for r in self.curved if (r.summary.get("intervention_rate") or 0) > 0]
+        online = [r for r in self.curved if (r.summary.intervention_rate or 0) > 0]
         if not online:
             return None
         figure, axes = self._panels(len(self.tasks))
@@ -259,7 +263,7 @@ class _Figures:
         return self._save(figure, "human_share.png", axes, labels)
 
     def pvp_diagnostics(self) -> Path | None:
-        logged = [r for r in self.runs if r.summary["algo"].startswith("pvp")]
+        logged = [r for r in self.runs if r.summary.algo.startswith("pvp")]
         logs = {id(run): read_csv_columns(run.path / "train.csv") for run in logged}
         logged = [run for run in logged if logs[id(run)]]
         if not logged:
@@ -288,7 +292,7 @@ class _Figures:
             by_ratio: dict[float, list[float]] = defaultdict(list)
             for run in ratioed:
                 if run.task == task:
-                    by_ratio[ratios[id(run)]].append(run.summary["final_success"])
+                    by_ratio[ratios[id(run)]].append(run.summary.final_success)
             x = sorted(by_ratio)
             stats = [_mean_band(np.array(by_ratio[r])[:, None]) for r in x]
             means = np.array([s[0][0] for s in stats])
@@ -314,10 +318,11 @@ class _Figures:
             if not human or human.get("model") != "simulated":
                 continue
             summary = run.summary
-            key = (run.task, summary["algorithm"], human["kappa"], human["epsilon"])
+            key = (run.task, summary.algorithm, human["kappa"], human["epsilon"])
             for figure_key in ("final_success", "violations_discounted", "bound"):
-                if summary.get(figure_key) is not None:
-                    cells[key][figure_key].append(summary[figure_key])
+                value = getattr(summary, figure_key)
+                if value is not None:
+                    cells[key][figure_key].append(value)
         algorithms = sorted({key[1] for key in cells})
         kappas = sorted({key[2] for key in cells})
         epsilons = sorted({key[3] for key in cells})

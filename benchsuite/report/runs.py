@@ -20,6 +20,7 @@ import yaml
 
 from benchsuite.errors import BadInput
 from benchsuite.files import read_json
+from benchsuite.records import RunSummary, read_summary
 
 SHARED_PARTS = ("algorithm", "budget", "benchsuite")
 """What every run of a label has in common, whatever its task."""
@@ -32,18 +33,18 @@ class Run:
     """One run of a results folder: its summary.json, its spec.yaml (None if missing) and when
     it started (repro.json; the summary's file time if missing)."""
 
-    summary: dict
+    summary: RunSummary
     spec: dict | None
     started: float
     path: Path
 
     @property
     def label(self) -> tuple[str, str | None]:
-        return self.summary["algorithm"], self.summary["human"]
+        return self.summary.algorithm, self.summary.human
 
     @property
     def task(self) -> str:
-        return self.summary["task"]
+        return self.summary.task
 
     def signature(self, parts: tuple[str, ...]) -> str:
         """The config's `parts` as canonical JSON ("" when the run has no spec.yaml)."""
@@ -63,8 +64,8 @@ def load_runs(results: Path) -> list[Run]:
 
 
 def _read_run(folder: Path) -> Run | None:
-    summary = read_json(folder / "summary.json")
-    if not summary:
+    summary = read_summary(folder)
+    if summary is None:
         return None
     spec_file = folder / "spec.yaml"
     spec = yaml.safe_load(spec_file.read_text()) if spec_file.is_file() else None
@@ -73,21 +74,7 @@ def _read_run(folder: Path) -> Run | None:
         started = datetime.strptime(repro["started"], "%Y-%m-%dT%H:%M:%S%z").timestamp()
     except (KeyError, TypeError, ValueError):
         started = (folder / "summary.json").stat().st_mtime
-    return Run(_current_schema(summary), spec, started, folder)
-
-
-def _current_schema(summary: dict) -> dict:
-    """Summaries written before `total_human_steps` existed (2026-12-16) counted a recorded
-    human's dataset in `human_steps`; today `human_steps` is the online human's alone."""
-    if "total_human_steps" in summary or summary.get("human_steps") is None:
-        return summary
-    dataset = summary.get("dataset_human_steps") or 0
-    return {
-        **summary,
-        "human_steps": summary["human_steps"] - dataset,
-        "dataset_human_steps": dataset,
-        "total_human_steps": summary["human_steps"],
-    }
+    return Run(summary, spec, started, folder)
 
 
 def mixed_labels(runs: list[Run]) -> list[str]:
@@ -168,7 +155,7 @@ def choose_runs(results: Path, suite=None, latest: bool = False) -> tuple[list[R
 def planned(runs: list[Run], run_ids: list[str]) -> tuple[list[Run], int]:
     """The runs among `run_ids` (what a suite plans now), and how many of those are missing."""
     wanted = set(run_ids)
-    found = [run for run in runs if run.summary["run_id"] in wanted]
+    found = [run for run in runs if run.summary.run_id in wanted]
     return found, len(wanted) - len(found)
 
 
@@ -178,20 +165,14 @@ def conflicts_with_folder(specs: list[dict], results: Path) -> list[str]:
     if not results.is_dir() or not any(results.glob("*/summary.json")):
         return []
     planned_ids = {spec["run_id"] for spec in specs}
-    existing = [run for run in load_runs(results) if run.summary["run_id"] not in planned_ids]
-    new = [Run(_summary_of(spec), spec, float("inf"), results / spec["run_id"]) for spec in specs]
+    existing = [run for run in load_runs(results) if run.summary.run_id not in planned_ids]
+    new = [
+        Run(RunSummary.of_spec(spec, "pending"), spec, float("inf"), results / spec["run_id"])
+        for spec in specs
+    ]
     labels = {run.label for run in new}
     together = [run for run in existing if run.label in labels] + new
     return mixed_labels(together)
-
-
-def _summary_of(spec: dict) -> dict:
-    return {
-        "run_id": spec["run_id"],
-        "algorithm": spec["algorithm_name"],
-        "human": spec["human_name"],
-        "task": spec["task"],
-    }
 
 
 def _by_label(runs: list[Run]) -> dict[tuple, list[Run]]:

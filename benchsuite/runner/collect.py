@@ -101,7 +101,7 @@ def _collect(task_name: str, name: str, made: dict, root, force, on_progress) ->
         "name": name,
         **made,
         "compliance": result.compliance,
-        "curve": result.curve,
+        "curve": [point.row() for point in result.curve],
         "wall_s": result.wall_s,
         "packages": package_versions(),
         "benchsuite": __version__,

@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from benchsuite.plan import RunSpec
+from benchsuite.records import RunSummary
 from benchsuite.runner.execute import Outcome, RunOptions, execute, execute_on_ray
 
 
@@ -40,14 +41,14 @@ class RunDisplay:
         self._thread.join(timeout=2)
         self.progress.stop()
 
-    def finished(self, run, summary: dict) -> None:
+    def finished(self, run, summary: RunSummary) -> None:
         line = self.lines.pop(run.run_id, None)
         if line is not None:
             self.progress.remove_task(line)
         self.progress.advance(self.overall)
-        status = summary["status"]
+        status = summary.status
         style = {"done": "green", "failed": "red"}.get(status, "yellow")
-        success = summary.get("final_success")
+        success = summary.final_success
         shown = "" if success is None else f" final success {success:.2f}"
         self.progress.console.print(f"[{style}]{status}[/] {run.run_id}{shown}", highlight=False)
 

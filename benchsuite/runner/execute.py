@@ -16,60 +16,36 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from benchsuite.budget import Budget
 from benchsuite.devices import resolve_device
 from benchsuite.files import (
     Claim,
     append_json_line,
-    read_json,
     write_csv,
     write_json,
     write_yaml,
 )
-from benchsuite.plan import RunSpec
+from benchsuite.plan import RunSpec, run_configs
 from benchsuite.provenance import repro, worker_init
+from benchsuite.records import (
+    SUMMARY_FIGURES,
+    CurvePoint,
+    RunSummary,
+    read_summary,
+    write_curve,
+    write_summary,
+)
 from benchsuite.registry import TASKS
 from benchsuite.report.logs import EXECUTIONS_FILE
 from benchsuite.runner.tracking import write_events
 from benchsuite.training import train
-
-SUMMARY_FIGURES = (
-    "env_steps",
-    "final_success",
-    "best_success",
-    "final_return",
-    "human_steps",
-    "dataset_human_steps",
-    "total_human_steps",
-    "takeovers",
-    "intervention_rate",
-    "epsilon_hat",
-    "kappa_hat",
-    "kappa_joint_hat",
-    "violations_discounted",
-    "bound",
-    "bound_holds",
-    "epsilon_hat_discounted",
-    "kappa_joint_hat_discounted",
-    "intervention_rate_discounted",
-    "bound_discounted",
-    "bound_discounted_holds",
-    "intervention_rate_by_fifth",
-    "train_cost",
-    "eval_cost",
-    "wall_s",
-    "time_s",
-    "env_steps_per_s",
-)
-"""The figures of summary.json (null where they do not apply or the run failed)."""
 
 
 class RunPruned(Exception):
     """Raised from a run's `on_evaluation` to stop it early (an Optuna pruner's verdict); the
     run is saved as `pruned` with the curve it has so far."""
 
-    def __init__(self, curve: list[dict]):
-        super().__init__(f"pruned at env step {curve[-1]['env_steps']}")
+    def __init__(self, curve: list[CurvePoint]):
+        super().__init__(f"pruned at env step {curve[-1].env_steps}")
         self.curve = curve
 
 
@@ -88,8 +64,8 @@ class RunInterrupted(Exception):
 
 def status_of(run_dir: Path) -> str:
     """done, failed, pruned, or pending (no summary: never run, or killed half-way)."""
-    summary = read_json(run_dir / "summary.json")
-    return summary["status"] if summary else "pending"
+    summary = read_summary(run_dir)
+    return summary.status if summary else "pending"
 
 
 def log_execution(results: Path, outcome: "Outcome", executor: str, command: list[str]) -> dict:
@@ -121,55 +97,57 @@ def execute_run(
     progress=None,
     on_evaluation=None,
     options: RunOptions = RunOptions(),
-) -> dict:
+) -> RunSummary:
     """Trains one run (in a worker process) and writes its files; returns its summary.
     A run that another command claimed, or finished since it was planned, is left alone.
     `on_evaluation` sees each curve point and may raise RunPruned."""
     run_dir = Path(run_dir)
     claim = Claim(run_dir)
     if not claim.acquire():
-        return {"run_id": spec["run_id"], "status": "claimed"}
+        return RunSummary.of_spec(spec, "claimed")
     if status_of(run_dir) != planned_status:
         claim.release()
-        return {"run_id": spec["run_id"], "status": "claimed"}
+        return RunSummary.of_spec(spec, "claimed")
     start = time.time()
     try:
         torch_device = resolve_device(options.device)
         write_yaml(run_dir / "spec.yaml", spec)
         write_json(run_dir / "repro.json", repro(command, torch_device))
-        budget = Budget(**spec["budget"])
+        algorithm, human, budget = run_configs(spec)  # the spec came as plain data
         report = _reporter(progress, spec["run_id"])
         model, result = train(
             TASKS.get(spec["task"]),
-            spec["algorithm"],
-            spec["human"],
+            algorithm,
+            human,
             budget,
             spec["seed"],
             on_progress=report,
             on_evaluation=on_evaluation,
             device=torch_device,
         )
-        write_csv(run_dir / "curve.csv", result.curve)
+        write_curve(run_dir, result.curve)
         if result.train_log:
             write_csv(run_dir / "train.csv", result.train_log)
         if options.tensorboard:
             write_events(run_dir, result.curve, result.train_log)
         model.save(run_dir / "model")
-        summary = _run_summary(spec, "done", result=result)
+        summary = _run_summary(spec, result)
     except RunInterrupted:
         claim.release()
         raise
     except RunPruned as stop:
-        write_csv(run_dir / "curve.csv", stop.curve)
+        write_curve(run_dir, stop.curve)
         if options.tensorboard:
             write_events(run_dir, stop.curve, [])
-        summary = _run_summary(spec, "pruned")
-        summary.update(env_steps=stop.curve[-1]["env_steps"], wall_s=time.time() - start)
+        wall_s = time.time() - start
+        summary = RunSummary.of_spec(
+            spec, "pruned", env_steps=stop.curve[-1].env_steps, wall_s=wall_s
+        )
     except Exception as error:
         (run_dir / "error.txt").write_text(traceback.format_exc())
-        summary = _run_summary(spec, "failed", error=f"{type(error).__name__}: {error}")
-        summary["wall_s"] = time.time() - start
-    write_json(run_dir / "summary.json", summary)
+        error_text = f"{type(error).__name__}: {error}"
+        summary = RunSummary.of_spec(spec, "failed", wall_s=time.time() - start, error=error_text)
+    write_summary(run_dir, summary)
     claim.release()
     return summary
 
@@ -180,46 +158,32 @@ def _reporter(queue, run_id: str) -> Callable | None:
     return lambda env_steps, success: queue.put((run_id, env_steps, success))
 
 
-def _run_summary(spec: dict, status: str, result=None, error: str | None = None) -> dict:
-    summary = {
-        "run_id": spec["run_id"],
-        "suite": spec["suite"],
-        "algorithm": spec["algorithm_name"],
-        "algo": spec["algorithm"]["algo"],
-        "task": spec["task"],
-        "human": spec["human_name"],
-        "seed": spec["seed"],
-        "status": status,
-    }
-    figures = dict.fromkeys(SUMMARY_FIGURES)
-    if result is not None:
-        compliance = result.compliance or {}
-        figures.update({key: compliance.get(key) for key in figures if key in compliance})
-        figures.update(
-            env_steps=result.env_steps,
-            final_success=result.curve[-1]["success"],
-            best_success=max(point["success"] for point in result.curve),
-            final_return=result.curve[-1]["return"],
-            train_cost=result.train_cost,
-            eval_cost=result.curve[-1].get("cost"),
-            wall_s=result.wall_s,
-            time_s=result.time_s,
-            env_steps_per_s=result.env_steps / result.train_s if result.train_s else None,
-        )
-        if result.compliance is not None:  # human effort: online, a recorded human's dataset
-            figures["dataset_human_steps"] = result.dataset_human_steps
-            figures["total_human_steps"] = (
-                result.compliance["human_steps"] + result.dataset_human_steps
-            )
-    summary.update(figures)
-    if error is not None:
-        summary["error"] = error
-    return summary
+def _run_summary(spec: dict, result) -> RunSummary:
+    """A finished run's summary: its final figures from the curve and the result (a run's
+    compliance figures where the summary has them)."""
+    compliance = result.compliance or {}
+    figures = {key: compliance[key] for key in SUMMARY_FIGURES if key in compliance}
+    final = result.curve[-1]
+    figures.update(
+        env_steps=result.env_steps,
+        final_success=final.success,
+        best_success=max(point.success for point in result.curve),
+        final_return=final.mean_return,
+        train_cost=result.train_cost,
+        eval_cost=final.cost,
+        wall_s=result.wall_s,
+        time_s=result.time_s,
+        env_steps_per_s=result.env_steps / result.train_s if result.train_s else None,
+    )
+    if result.compliance is not None:  # human effort: online, a recorded human's dataset
+        figures["dataset_human_steps"] = result.dataset_human_steps
+        figures["total_human_steps"] = result.compliance["human_steps"] + result.dataset_human_steps
+    return RunSummary.of_spec(spec, "done", **figures)
 
 
 @dataclass
 class Outcome:
-    summaries: list[dict] = field(default_factory=list)
+    summaries: list[RunSummary] = field(default_factory=list)
     workers: int = 1  # the processes (or Ray CPUs) the runs were given
     wall_s: float = 0.0  # the wall time of the whole execution, workers' start included
 
@@ -229,8 +193,8 @@ class Outcome:
         efficiency: that sum over the wall time of the workers the runs could use (no more
         than the runs). Below 1.0 by workers waiting for work and by what falls outside a
         run's session (the workers' start, building each run's algorithm, writing its files)."""
-        trained = [summary for summary in self.summaries if summary["status"] != "claimed"]
-        run_wall_s = sum(summary.get("wall_s") or 0.0 for summary in trained)
+        trained = [summary for summary in self.summaries if summary.status != "claimed"]
+        run_wall_s = sum(summary.wall_s or 0.0 for summary in trained)
         usable = max(1, min(self.workers, len(trained)))
         return {
             "runs": len(trained),
@@ -240,18 +204,18 @@ class Outcome:
             "parallel_efficiency": run_wall_s / (usable * self.wall_s),
         }
 
-    def add(self, run: RunSpec, fetch: Callable[[], dict], on_finish=None) -> None:
+    def add(self, run: RunSpec, fetch: Callable[[], RunSummary], on_finish=None) -> None:
         """Records the summary that `fetch` returns; a worker that died counts as failed."""
         try:
             summary = fetch()
         except Exception as error:
-            summary = {"run_id": run.run_id, "status": "failed", "error": repr(error)}
+            summary = RunSummary.of_spec(run.as_dict(), "failed", error=repr(error))
         self.summaries.append(summary)
         if on_finish:
             on_finish(run, summary)
 
     def count(self, status: str) -> int:
-        return sum(summary["status"] == status for summary in self.summaries)
+        return sum(summary.status == status for summary in self.summaries)
 
 
 def execute(
@@ -340,6 +304,6 @@ def execute_on_ray(
 
 def _ray_run(
     spec: dict, run_dir: str, command: list[str], planned_status: str, options: RunOptions
-) -> dict:
+) -> RunSummary:
     os.environ["OMP_NUM_THREADS"] = "1"
     return execute_run(spec, run_dir, command, planned_status, options=options)

@@ -8,10 +8,12 @@ folder is rewritten whole each time, so a run trained again has no stale events.
 import shutil
 from pathlib import Path
 
+from benchsuite.records import CurvePoint
+
 EVENTS_FOLDER = "tensorboard"
 
 
-def write_events(run_dir: Path, curve: list[dict], train_log: list[dict]) -> Path:
+def write_events(run_dir: Path, curve: list[CurvePoint], train_log: list[dict]) -> Path:
     """Writes the run's curve and training log as scalars to RUN_DIR/tensorboard/."""
     from torch.utils.tensorboard import SummaryWriter  # about 0.3 s once torch is imported
 
@@ -19,7 +21,7 @@ def write_events(run_dir: Path, curve: list[dict], train_log: list[dict]) -> Pat
     shutil.rmtree(folder, ignore_errors=True)
     writer = SummaryWriter(log_dir=str(folder))
     try:
-        for prefix, rows in (("eval", curve), ("train", train_log)):
+        for prefix, rows in (("eval", [point.row() for point in curve]), ("train", train_log)):
             for row in rows:
                 step = int(row["env_steps"])
                 for key, value in row.items():

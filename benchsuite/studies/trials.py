@@ -16,8 +16,9 @@ import numpy as np
 import optuna
 from rliable import metrics
 
-from benchsuite.files import CLAIM_POLL_S, read_curve, read_json
+from benchsuite.files import CLAIM_POLL_S, read_curve
 from benchsuite.plan import RunSpec, plan
+from benchsuite.records import CurvePoint, RunSummary, read_summary
 from benchsuite.runner.execute import (
     RunInterrupted,
     RunOptions,
@@ -67,18 +68,18 @@ class TrialRuns:
     def evaluate(self, trial, chosen: dict) -> list[float]:
         runs = self.runs(chosen)
         trial.set_user_attr("runs", [run.run_id for run in runs])
-        finished: list[dict] = []
+        finished: list[RunSummary] = []
         for index, run in enumerate(runs):
             watch = _Watch(trial, self, index, finished) if self.spec.prunes else None
             summary = self._finished_summary(run, watch)
-            if summary["status"] == "pruned":
-                raise optuna.TrialPruned(f"{run.run_id} {summary['status']}")
-            if summary["status"] != "done":
-                raise TrialFailed(f"{run.run_id}: {summary.get('error')}")
+            if summary.status == "pruned":
+                raise optuna.TrialPruned(f"{run.run_id} {summary.status}")
+            if summary.status != "done":
+                raise TrialFailed(f"{run.run_id}: {summary.error}")
             finished.append(summary)
         return [self.score(objective.metric, finished) for objective in self.spec.objectives]
 
-    def _finished_summary(self, run: RunSpec, watch) -> dict:
+    def _finished_summary(self, run: RunSpec, watch) -> RunSummary:
         """The run's summary: read back when it has one, else trained here (or, while another
         process trains it, waited for)."""
         run_dir = self.results / run.run_id
@@ -87,7 +88,7 @@ class TrialRuns:
             if status != "pending":
                 if watch is not None and status in ("done", "pruned"):
                     watch.replay(run_dir)
-                return read_json(run_dir / "summary.json")
+                return read_summary(run_dir)
             summary = execute_run(
                 run.as_dict(),
                 str(run_dir),
@@ -96,17 +97,17 @@ class TrialRuns:
                 on_evaluation=watch,
                 options=self.options,
             )
-            if summary["status"] != "claimed":
+            if summary.status != "claimed":
                 return summary
             time.sleep(CLAIM_POLL_S)
 
-    def score(self, metric: str, summaries: list[dict]) -> float:
+    def score(self, metric: str, summaries: list[RunSummary]) -> float:
         if metric == "final_success":  # the trimmed mean over all runs, as the leaderboard's
-            return float(metrics.aggregate_iqm(np.array([[s["final_success"] for s in summaries]])))
+            return float(metrics.aggregate_iqm(np.array([[s.final_success for s in summaries]])))
         if metric == "success_auc":
-            return float(np.mean([self.success_auc(s["run_id"]) for s in summaries]))
+            return float(np.mean([self.success_auc(s.run_id) for s in summaries]))
         key = {"human_steps": "human_steps", "violations": "violations_discounted"}[metric]
-        values = [s[key] for s in summaries if s[key] is not None]
+        values = [getattr(s, key) for s in summaries if getattr(s, key) is not None]
         return float(np.mean(values)) if values else 0.0
 
     def success_auc(self, run_id: str) -> float:
@@ -120,18 +121,18 @@ class _Watch:
     """The run's `on_evaluation`: reports the trial's objective so far; stops the run when
     the pruner says so (never at its last point: a finished run is kept as done)."""
 
-    def __init__(self, trial, trial_runs: TrialRuns, index: int, finished: list[dict]):
+    def __init__(self, trial, trial_runs: TrialRuns, index: int, finished: list[RunSummary]):
         self.trial, self.final_steps = trial, trial_runs.suite.budget.env_steps
         self.first_step = index * trial_runs.points_per_run
-        self.done = [summary["final_success"] for summary in finished]
-        self.curve: list[dict] = []
+        self.done = [summary.final_success for summary in finished]
+        self.curve: list[CurvePoint] = []
 
-    def __call__(self, point: dict) -> None:
+    def __call__(self, point: CurvePoint) -> None:
         self.curve.append(point)
-        value = float(np.mean([*self.done, point["success"]]))
+        value = float(np.mean([*self.done, point.success]))
         try:
             self.trial.report(value, self.first_step + len(self.curve) - 1)
-            prune = point["env_steps"] < self.final_steps and self.trial.should_prune()
+            prune = point.env_steps < self.final_steps and self.trial.should_prune()
         except Exception as error:  # the storage failed us, not the run: it stays pending
             raise RunInterrupted(f"{type(error).__name__}: {error}") from error
         if prune:
@@ -140,7 +141,6 @@ class _Watch:
     def replay(self, run_dir: Path) -> None:
         """A run read back: its points are reported as if it ran now (no pruning)."""
         curve = read_curve(run_dir)
-        for steps, success in zip(curve["env_steps"], curve["success"], strict=True):
+        for index, success in enumerate(curve["success"]):
             value = float(np.mean([*self.done, success]))
-            self.curve.append({"env_steps": int(steps)})
-            self.trial.report(value, self.first_step + len(self.curve) - 1)
+            self.trial.report(value, self.first_step + index)

@@ -1,0 +1,102 @@
+"""The typed records: summary.json and curve.csv keep their form through RunSummary and
+CurvePoint, and the committed runs, older schemas included, load."""
+
+import json
+from pathlib import Path
+
+import pytest
+from pydantic import ValidationError
+
+from benchsuite.errors import BadInput
+from benchsuite.files import write_json
+from benchsuite.records import (
+    SUMMARY_FIGURES,
+    CurvePoint,
+    RunSummary,
+    read_summary,
+    write_curve,
+    write_summary,
+)
+
+BASELINES = Path(__file__).resolve().parents[1] / "baselines"
+SUMMARIES = sorted(BASELINES.glob("*/*/summary.json"))
+
+
+def test_every_committed_summary_loads_and_todays_round_trip_byte_for_byte(tmp_path):
+    assert len(SUMMARIES) > 100
+    current = 0
+    for file in SUMMARIES:
+        summary = read_summary(file.parent)
+        assert summary.status == "done" and summary.final_success is not None
+        if list(json.loads(file.read_text())) == list(summary.to_file()):  # today's schema
+            write_summary(tmp_path, summary)
+            assert (tmp_path / "summary.json").read_bytes() == file.read_bytes(), file
+            current += 1
+    assert current > 100
+
+
+def test_an_old_summary_loads_migrated():
+    """Before total_human_steps (and the discounted figures, time_s) existed."""
+    folder = BASELINES / "task-pilot" / "door-open-v3.bc.imperfect.s100-e0117e8a25"
+    old = json.loads((folder / "summary.json").read_text())
+    assert "total_human_steps" not in old and "time_s" not in old
+    summary = read_summary(folder)
+    assert summary.human_steps == old["human_steps"] - old["dataset_human_steps"]
+    assert summary.total_human_steps == old["human_steps"]
+    assert summary.time_s is None and summary.bound_discounted is None
+    assert summary.final_success == old["final_success"]
+
+
+def test_a_summary_file_has_the_fields_in_order_with_nulls_and_error_only_when_failed(tmp_path):
+    spec = {
+        "run_id": "reach-v3.pvp.careful.s0-0123456789",
+        "suite": "t",
+        "algorithm_name": "pvp",
+        "algorithm": {"algo": "pvp"},
+        "task": "reach-v3",
+        "human_name": "careful",
+        "seed": 0,
+    }
+    failed = RunSummary.of_spec(spec, "failed", wall_s=1.5, error="ValueError: no")
+    data = failed.to_file()
+    assert list(data)[8:-1] == list(SUMMARY_FIGURES) and list(data)[-1] == "error"
+    assert data["final_success"] is None and data["wall_s"] == 1.5
+    assert "error" not in RunSummary.of_spec(spec, "done").to_file()
+    write_summary(tmp_path, failed)
+    assert read_summary(tmp_path) == failed
+    with pytest.raises(ValidationError):  # frozen
+        failed.status = "done"
+
+
+def test_a_malformed_summary_is_bad_input_naming_its_file(tmp_path):
+    write_json(tmp_path / "summary.json", {"run_id": "x", "status": "done"})
+    with pytest.raises(BadInput, match=r"summary\.json"):
+        read_summary(tmp_path)
+    assert read_summary(tmp_path / "none") is None
+
+
+def test_a_curve_point_is_a_row_of_curve_csv_in_the_file_order(tmp_path):
+    plain = CurvePoint(
+        env_steps=0,
+        success=0.5,
+        mean_return=4.25,
+        human_steps=None,
+        intervention_rate=None,
+        train_s=0.1,
+    )
+    assert list(plain.row()) == [
+        "env_steps",
+        "success",
+        "return",
+        "human_steps",
+        "intervention_rate",
+        "train_s",
+    ]
+    costly = plain.model_copy(update={"cost": 2.0, "extras": {"ratio": 4.0}})
+    assert list(costly.row())[-2:] == ["cost", "ratio"]
+    write_curve(tmp_path, [plain, costly])
+    assert (tmp_path / "curve.csv").read_text().splitlines() == [
+        "env_steps,success,return,human_steps,intervention_rate,train_s,cost,ratio",
+        "0,0.5,4.25,,,0.1,,",
+        "0,0.5,4.25,,,0.1,2.0,4.0",
+    ]
