@@ -17,6 +17,7 @@ from conftest import flat, run_cli
 
 from benchsuite.errors import BadInput
 from benchsuite.files import read_json, write_csv
+from benchsuite.records import RunSummary
 from benchsuite.studies.config import load_study
 from benchsuite.studies.space import apply, base_values, grid, suggest
 from benchsuite.studies.trials import TrialRuns, label
@@ -380,14 +381,19 @@ def test_the_objectives_are_computed_from_the_run_files(tmp_path):
             ],
         )
         summaries.append(
-            {
-                "run_id": run_id,
-                "task": "reach-v3",
-                "seed": seed,
-                "final_success": final,
-                "human_steps": 10 * seed,
-                "violations_discounted": None if seed == 0 else 1.0,
-            }
+            RunSummary(
+                run_id=run_id,
+                suite="tiny",
+                algorithm="pvp",
+                algo="pvp",
+                task="reach-v3",
+                human="careful",
+                seed=seed,
+                status="done",
+                final_success=final,
+                human_steps=10 * seed,
+                violations_discounted=None if seed == 0 else 1.0,
+            )
         )
     # IQM: the mean of the middle half of the 8 sorted values 0 .1 .2 .4 | .6 .8 | 1 1
     middle = sorted(finals)[2:6]
