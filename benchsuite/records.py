@@ -12,12 +12,12 @@ not apply, `error` only for a failed run; curve.csv has a column per field of th
 """
 
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
 
-from benchsuite.errors import from_validation_error
 from benchsuite.files import read_json, write_csv, write_json
+from benchsuite.located import validate
 
 SUMMARY_FILE = "summary.json"
 CURVE_FILE = "curve.csv"
@@ -40,7 +40,7 @@ class CurvePoint(BaseModel):
     extras: dict[str, float] = {}  # the algorithm's figures (`curve_extras`: pvp's ratio),
     # columns after the others
 
-    def row(self) -> dict[str, float | int | None]:
+    def row(self) -> dict[str, Any]:
         """The point as a row of curve.csv (column name -> value), in the file's order: the one
         way to reach a curve's figures by column name (tensorboard's scalars, `train --json`)."""
         row = self.model_dump(by_alias=True, exclude={"cost", "extras"})
@@ -115,6 +115,14 @@ class RunSummary(BaseModel):
             **figures,
         )
 
+    @property
+    def score(self) -> float:
+        """The final success that the leaderboard and the comparisons rank: a finished run's
+        (done or pruned) always has one."""
+        if self.final_success is None:
+            raise ValueError(f"run {self.run_id} ({self.status}) has no final success")
+        return self.final_success
+
     def to_file(self) -> dict:
         """The content of summary.json."""
         data = self.model_dump()
@@ -141,10 +149,7 @@ def read_summary(run_dir: Path) -> RunSummary | None:
     data = read_json(run_dir / SUMMARY_FILE)
     if not data:
         return None
-    try:
-        return RunSummary.model_validate(_current_schema(data))
-    except ValidationError as error:
-        raise from_validation_error(error, str(run_dir / SUMMARY_FILE)) from None
+    return validate(RunSummary, _current_schema(data), str(run_dir / SUMMARY_FILE))
 
 
 def _current_schema(summary: dict) -> dict:

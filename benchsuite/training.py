@@ -118,7 +118,7 @@ class Session:
         self._episode_return, self._episode_steps = 0.0, 0
         self._started = time.perf_counter()
         self.seconds = {"updates": 0.0, "env": 0.0, "evaluation": 0.0}  # the human's: control
-        self._eval_env = None  # made at the first evaluation, kept for the others
+        self._eval_env: gym.Env | None = None  # made at the first evaluation, kept for the others
         self._last_point = (0, 0)  # (env steps, human steps) at the previous curve point
         with self.timing("env"):
             self.obs, _ = self.env.reset(seed=seed)
@@ -320,8 +320,11 @@ def train(
         algorithm_config = validate_algorithm(algorithm_config)
     cls = algorithm_class({"algo": algorithm_config.algo})
     env = task.make_env(seed, budget.horizon)
-    algorithm = cls(algorithm_config, env.observation_space, env.action_space, seed, device)
+    observations, actions = env.observation_space, env.action_space
     env.close()
+    if not (isinstance(observations, gym.spaces.Box) and isinstance(actions, gym.spaces.Box)):
+        raise TypeError(f"{task.name}: the learners need Box spaces, got {observations}, {actions}")
+    algorithm = cls(algorithm_config, observations, actions, seed, device)
     budget = budget.for_algorithm(cls.uses_human)
     human = _human(human_config, task, seed) if cls.uses_human else None
     if human is not None and human.recording is not None:

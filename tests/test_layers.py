@@ -11,8 +11,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "benchsuite"
 
 LAYERS = [
     # utilities that know nothing of the benchmark's parts
-    ["errors", "budget", "files", "recording", "devices", "registry", "metrics", "records"],
-    ["located"],  # configs read with their lines, their errors located
+    ["errors", "budget", "files", "recording", "devices", "registry", "metrics"],
+    ["located", "records"],  # configs read with their errors located; run summaries, curves
     ["tasks", "provenance"],  # task families; what a result was made with
     ["evaluation", "humans"],  # the agent alone on fixed goals; the humans in the loop
     ["control", "experts", "datasets"],  # shared control; recorded humans and their data

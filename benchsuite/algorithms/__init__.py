@@ -19,7 +19,7 @@ def algorithm_class(spec: dict, where: str = "algorithm") -> type[Algorithm]:
     return ALGORITHMS.get(spec["algo"])
 
 
-def validate_algorithm(spec: dict, where: str = "algorithm"):
+def validate_algorithm(spec: dict, where: str = "algorithm") -> AlgorithmConfig:
     """The validated config of `spec` ({"algo": "pvp_reweight", "ratio": {...}, ...})."""
     return validate(algorithm_class(spec, where).Config, spec, where)
 

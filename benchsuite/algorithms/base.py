@@ -70,6 +70,12 @@ class AlgorithmConfig(BaseModel):
 
     algo: str
 
+    @property
+    def fixed_human_to_agent(self) -> float | None:
+        """The human:agent ratio of the learner's data when it is fixed (the report plots
+        success per ratio); None: the learner weighs no ratio, or one that moves."""
+        return None
+
 
 class Algorithm(ABC):
     Config: ClassVar[type[AlgorithmConfig]]

@@ -88,6 +88,10 @@ class PVPConfig(AlgorithmConfig):
     )
     log_every: int = Field(100, ge=1, description="updates per row of the training log")
 
+    @property
+    def fixed_human_to_agent(self) -> float | None:
+        return 1.0  # 50/50 batches
+
     @model_validator(mode="after")
     def _form_defaults(self):
         if self.bc_coef is None:
@@ -106,6 +110,10 @@ class PVPReweightConfig(PVPConfig):
         description="sample: a human share r / (1 + r) of each batch; loss: 50/50 batches, "
         "each row's loss weighed by 2r / (1 + r) or 2 / (1 + r)",
     )
+
+    @property
+    def fixed_human_to_agent(self) -> float | None:
+        return self.ratio.human_to_agent if isinstance(self.ratio, FixedRatio) else None
 
 
 @ALGORITHMS.register("pvp")

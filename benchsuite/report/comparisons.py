@@ -70,7 +70,7 @@ def scores_by_cell(summaries: list[RunSummary]) -> dict[tuple, dict[tuple, float
     for summary in summaries:
         if summary.status == "done":
             key = (summary.algorithm, summary.human)
-            cells[key][(summary.task, summary.seed)] = summary.final_success
+            cells[key][(summary.task, summary.seed)] = summary.score
     return cells
 
 

@@ -3,6 +3,7 @@ leaderboard, the paired comparisons and their verdicts, the per-task table, the 
 of the steps early and late in training, the rounds of seeds, and the plots."""
 
 import subprocess
+from collections.abc import Sequence
 from pathlib import Path
 
 from benchsuite.config import Comparison
@@ -30,8 +31,8 @@ def build_report(
     looks: int,
     rounds: dict | None = None,
     baseline: list[dict] | None = None,
-    notes: list[str] = (),
-    executions: list[dict] = (),
+    notes: Sequence[str] = (),
+    executions: Sequence[dict] = (),
 ) -> dict:
     summaries = [run.summary for run in runs]
     rows = leaderboard(summaries)

@@ -72,7 +72,7 @@ def score_matrix(runs: list[RunSummary]) -> np.ndarray:
     """(seeds, tasks) of final success, over the seeds that every task has."""
     by_task: dict[str, dict[int, float]] = defaultdict(dict)
     for run in runs:
-        by_task[run.task][run.seed] = run.final_success
+        by_task[run.task][run.seed] = run.score
     seeds = sorted(set.intersection(*(set(seeds) for seeds in by_task.values())))
     return np.array([[by_task[task][seed] for task in sorted(by_task)] for seed in seeds])
 
@@ -139,7 +139,7 @@ def per_task(summaries: list[RunSummary]) -> list[dict]:
         done = [run for run in runs if run.status == "done"]
         for task in sorted({run.task for run in done}):
             on_task = sorted((r for r in done if r.task == task), key=lambda r: r.seed)
-            values = [run.final_success for run in on_task]
+            values = [run.score for run in on_task]
             iqm, low, high = iqm_with_interval(np.array(values)[:, None])
             entries.append(
                 {
@@ -165,8 +165,9 @@ def human_share(summaries: list[RunSummary]) -> list[dict]:
         done = [r for r in runs if r.status == "done" and r.intervention_rate_by_fifth]
         for task in sorted({run.task for run in done}):
             on_task = sorted((r for r in done if r.task == task), key=lambda r: r.seed)
-            first = [run.intervention_rate_by_fifth[0] for run in on_task]
-            last = [run.intervention_rate_by_fifth[-1] for run in on_task]
+            fifths = [run.intervention_rate_by_fifth or [] for run in on_task]  # done: given
+            first = [by_fifth[0] for by_fifth in fifths]
+            last = [by_fifth[-1] for by_fifth in fifths]
             entries.append(
                 {
                     "algorithm": algorithm,

@@ -1,7 +1,7 @@
 """A results folder's report, made and written: the runs chosen, the rounds and executions
 read, the comparisons designed, report.md, report.json and the plots written to OUT."""
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,7 +29,7 @@ def make_report(
     results: Path,
     suite: Suite | None = None,
     latest: bool = False,
-    vs: list[str] = (),
+    vs: Sequence[str] = (),
     baseline: Path | None = None,
     out: Path | None = None,
     plots: bool = True,

@@ -35,7 +35,11 @@ from rliable import (
     plot_utils,
 )
 
+from benchsuite.algorithms import validate_algorithm
+from benchsuite.algorithms.pvp import PVP
+from benchsuite.errors import BadInput
 from benchsuite.files import read_csv_columns, read_curve, replacing
+from benchsuite.registry import ALGORITHMS
 from benchsuite.report.leaderboard import score_matrix, several_humans
 from benchsuite.report.runs import Run
 from benchsuite.report.stats import AGGREGATES, interval, performance_profile
@@ -263,7 +267,7 @@ class _Figures:
         return self._save(figure, "human_share.png", axes, labels)
 
     def pvp_diagnostics(self) -> Path | None:
-        logged = [r for r in self.runs if r.summary.algo.startswith("pvp")]
+        logged = [r for r in self.runs if _is_pvp(r.summary.algo)]
         logs = {id(run): read_csv_columns(run.path / "train.csv") for run in logged}
         logged = [run for run in logged if logs[id(run)]]
         if not logged:
@@ -283,16 +287,20 @@ class _Figures:
 
     def success_per_ratio(self) -> Path | None:
         """Final success per fixed human:agent ratio (pvp counts as 1:1), when ratios vary."""
-        ratios = {id(run): _fixed_ratio(run) for run in self.runs}
-        ratioed = [run for run in self.runs if ratios[id(run)] is not None]
-        if len({ratios[id(run)] for run in ratioed}) < 2:
+        ratios: dict[int, float] = {}
+        for run in self.runs:
+            ratio = _fixed_ratio(run)
+            if ratio is not None:
+                ratios[id(run)] = ratio
+        ratioed = [run for run in self.runs if id(run) in ratios]
+        if len(set(ratios.values())) < 2:
             return None
         figure, axes = self._panels(len(self.tasks))
         for ax, task in zip(axes, self.tasks, strict=True):
             by_ratio: dict[float, list[float]] = defaultdict(list)
             for run in ratioed:
                 if run.task == task:
-                    by_ratio[ratios[id(run)]].append(run.summary.final_success)
+                    by_ratio[ratios[id(run)]].append(run.summary.score)
             x = sorted(by_ratio)
             stats = [_mean_band(np.array(by_ratio[r])[:, None]) for r in x]
             means = np.array([s[0][0] for s in stats])
@@ -339,11 +347,11 @@ class _Figures:
                     if not points:  # no finished run of this algorithm with this kappa (yet)
                         continue
                     x = [e for e, _ in points]
-                    for ax, key in (
+                    for ax, figure_key in (
                         (success_axes[column], "final_success"),
                         (violation_axes[column], "violations_discounted"),
                     ):
-                        bands = [_mean_band(np.array(c[key])[:, None]) for _, c in points]
+                        bands = [_mean_band(np.array(c[figure_key])[:, None]) for _, c in points]
                         means = np.array([b[0][0] for b in bands])
                         errors = np.array(
                             [[m - b[1][0], b[2][0] - m] for m, b in zip(means, bands, strict=True)]
@@ -433,14 +441,21 @@ def _mean_log(logs: list[dict[str, np.ndarray]], key: str):
     return x, np.nanmean(np.array([s[:length] for s in series]), axis=0)
 
 
+def _is_pvp(algo: str) -> bool:
+    """A learner of the PVP family (its training log holds the diagnostics)."""
+    return algo in ALGORITHMS.names() and issubclass(ALGORITHMS.get(algo), PVP)
+
+
 def _fixed_ratio(run: Run) -> float | None:
-    algorithm = (run.spec or {}).get("algorithm") or {}
-    if algorithm.get("algo") == "pvp":
-        return 1.0
-    ratio = algorithm.get("ratio") or {}
-    if algorithm.get("algo") == "pvp_reweight" and ratio.get("mode") == "fixed":
-        return ratio["human_to_agent"]
-    return None
+    """The run's fixed human:agent ratio, as its algorithm declares it (None: none, or a
+    config this version cannot read)."""
+    algorithm = (run.spec or {}).get("algorithm")
+    if not algorithm:
+        return None
+    try:
+        return validate_algorithm(algorithm).fixed_human_to_agent
+    except BadInput:
+        return None
 
 
 def _pair_name(entry: dict) -> str:

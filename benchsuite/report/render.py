@@ -45,7 +45,7 @@ def print_report(console: Console, report: dict) -> None:
     console.print(table)
     legend = [SHORT[keys[i]] for i in keep if SHORT.get(keys[i], (None, None))[1]]
     if report.get("return_to_first_success"):
-        legend = [(s, m + ", to the first success" if s == "return" else m) for s, m in legend]
+        legend = [(s, f"{m}, to the first success" if s == "return" else m) for s, m in legend]
     console.print("; ".join(f"{short}: {meaning}" for short, meaning in legend), highlight=False)
     ranking = ranking_by_human(rows)
     if ranking:

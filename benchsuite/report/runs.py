@@ -56,8 +56,8 @@ class Run:
 def load_runs(results: Path) -> list[Run]:
     if not results.is_dir():
         raise BadInput(f"{results}: no such results folder")
-    runs = [_read_run(path.parent) for path in sorted(results.glob("*/summary.json"))]
-    runs = [run for run in runs if run is not None]
+    read = [_read_run(path.parent) for path in sorted(results.glob("*/summary.json"))]
+    runs = [run for run in read if run is not None]
     if not runs:
         raise BadInput(f"{results}: no run summaries (*/summary.json) in this folder")
     return runs
@@ -188,7 +188,7 @@ def _differing_fields(runs: list[Run], parts: tuple[str, ...]) -> list[str]:
     known = sorted((run for run in runs if run.spec is not None), key=lambda run: run.started)
     if len({run.signature(parts) for run in known}) < 2:
         return []
-    leaves = [_leaves({part: run.spec.get(part) for part in parts}) for run in known]
+    leaves = [_leaves({part: (run.spec or {}).get(part) for part in parts}) for run in known]
     keys = sorted(set().union(*leaves))
     differ = []
     for key in keys:

@@ -7,7 +7,14 @@ import threading
 from pathlib import Path
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TaskID,
+    TextColumn,
+    TimeRemainingColumn,
+)
 
 from benchsuite.plan import RunSpec
 from benchsuite.records import RunSummary
@@ -27,7 +34,7 @@ class RunDisplay:
             console=console,
         )
         self.overall = self.progress.add_task("runs", total=len(runs), detail="")
-        self.lines: dict[str, int] = {}
+        self.lines: dict[str, TaskID] = {}
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._listen, daemon=True)
 

@@ -7,6 +7,7 @@
 - Workers die with the command (Linux), so a killed command leaves no run behind it.
 """
 
+import functools
 import multiprocessing
 import os
 import time
@@ -91,7 +92,7 @@ def to_execute(runs: list[RunSpec], results: Path, force: bool, retry_failed: bo
 
 def execute_run(
     spec: dict,
-    run_dir: str,
+    run_dir: Path | str,
     command: list[str],
     planned_status: str,
     progress=None,
@@ -101,7 +102,7 @@ def execute_run(
     """Trains one run (in a worker process) and writes its files; returns its summary.
     A run that another command claimed, or finished since it was planned, is left alone.
     `on_evaluation` sees each curve point and may raise RunPruned."""
-    run_dir = Path(run_dir)
+    run_dir = Path(run_dir)  # sent to the worker process as a str
     claim = Claim(run_dir)
     if not claim.acquire():
         return RunSummary.of_spec(spec, "claimed")
@@ -295,11 +296,17 @@ def execute_on_ray(
         outcome = Outcome(workers=int(ray.cluster_resources().get("CPU", workers)))
         while pending:
             (ready,), _ = ray.wait(list(pending), num_returns=1)
-            outcome.add(pending.pop(ready), lambda ref=ready: ray.get(ref), on_finish)
+            outcome.add(pending.pop(ready), functools.partial(_ray_result, ready), on_finish)
         outcome.wall_s = time.perf_counter() - start
         return outcome
     finally:
         ray.shutdown()
+
+
+def _ray_result(ref) -> RunSummary:
+    import ray
+
+    return ray.get(ref)
 
 
 def _ray_run(

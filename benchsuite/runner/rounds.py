@@ -33,16 +33,20 @@ def run_rounds(
 ) -> int:
     """Runs the rounds (`run_round` trains one round's plan and returns the runner's exit
     status) and writes rounds.json after each; returns the last round's status."""
+    if suite.decide is None:
+        raise ValueError(f"suite {suite.name} has no comparisons to decide (decide:)")
     rounds = suite.seed_rounds
     counts = rounds.counts() if rounds else [len(suite.seed_list)]
     comparisons = suite.comparisons()
+    alpha = suite.decide.alpha
+    done: list[dict] = []
     record = {
         "suite": suite.name,
-        "alpha": suite.decide.alpha,
+        "alpha": alpha,
         "comparisons": [comparison.model_dump() for comparison in comparisons],
         "seeds": rounds.model_dump() if rounds else suite.seed_list,
         "looks": len(counts),
-        "rounds": [],
+        "rounds": done,
         "stopped": None,
     }
     status = 0
@@ -50,10 +54,8 @@ def run_rounds(
         this_round = suite.with_seeds(count) if rounds else suite
         status = run_round(this_round)
         found, missing = planned(load_runs(results), [run.run_id for run in plan(this_round)])
-        entries, _ = compare(
-            [run.summary for run in found], comparisons, record["alpha"], len(counts)
-        )
-        record["rounds"].append({"seeds": count, "comparisons": [_brief(e) for e in entries]})
+        entries, _ = compare([run.summary for run in found], comparisons, alpha, len(counts))
+        done.append({"seeds": count, "comparisons": [_brief(e) for e in entries]})
         unresolved = sum(entry["verdict"] == "unresolved" for entry in entries)
         if status != 0 or missing:
             record["stopped"] = (

@@ -24,7 +24,6 @@ from benchsuite.runner.execute import (
     RunOptions,
     RunPruned,
     execute_run,
-    status_of,
 )
 from benchsuite.studies.config import StudySpec
 from benchsuite.studies.space import apply
@@ -84,16 +83,16 @@ class TrialRuns:
         process trains it, waited for)."""
         run_dir = self.results / run.run_id
         while True:
-            status = status_of(run_dir)
-            if status != "pending":
-                if watch is not None and status in ("done", "pruned"):
+            recorded = read_summary(run_dir)
+            if recorded is not None:  # done, failed or pruned
+                if watch is not None and recorded.status in ("done", "pruned"):
                     watch.replay(run_dir)
-                return read_summary(run_dir)
+                return recorded
             summary = execute_run(
                 run.as_dict(),
                 str(run_dir),
                 self.command,
-                status,
+                "pending",
                 on_evaluation=watch,
                 options=self.options,
             )
