@@ -3,12 +3,14 @@ the command, the device), and how a worker process is set up so that its results
 """
 
 import ctypes
+import multiprocessing
 import os
 import platform
 import signal
 import subprocess
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -85,6 +87,14 @@ def _cpu_name() -> str:
     except OSError:
         pass
     return platform.processor() or platform.machine()
+
+
+def worker_pool(workers: int) -> ProcessPoolExecutor:
+    """`workers` fresh worker processes (spawned: no state inherited from the command), each
+    set up by `worker_init`: the runs', the datasets' and the study trials' pool."""
+    return ProcessPoolExecutor(
+        workers, mp_context=multiprocessing.get_context("spawn"), initializer=worker_init
+    )
 
 
 def worker_init() -> None:

@@ -6,7 +6,7 @@ Algorithms drive the session; the session never calls into the algorithm except 
 
     if human is not None and human.recording is not None:
         algorithm.preload(human.recording)
-    session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation, record)
+    session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation)
     algorithm.learn(session)        # loops `while session.running: session.step(action)`
     result = session.result()
     session.close()
@@ -64,7 +64,7 @@ class RunResult:
     episodes: list[dict] = field(default_factory=list)
     dataset_human_steps: int = 0  # human steps of a recorded human's dataset, not in compliance
     train_cost: float | None = None  # the task's safety cost over all training steps
-    recorded: list | None = None  # Minari episode buffers of the run (`record=True`)
+    recorded: list | None = None  # Minari episode buffers of the run (`record_episodes=True`)
 
 
 class EndOnSuccess(gym.Wrapper):
@@ -87,7 +87,7 @@ class Session:
         algorithm,
         on_progress=None,
         on_evaluation=None,
-        record: bool = False,
+        record_episodes: bool = False,
     ):
         self.task = task
         self.budget = budget
@@ -104,9 +104,9 @@ class Session:
         if human is not None:
             cap = budget.human_steps if human.acts_online else 0
             env = self.control = SharedControl(env, human, cap)
-        if record and self.control is None:
+        if record_episodes and self.control is None:
             raise ValueError("recording needs a human in the loop (the step record)")
-        self.recorder = EpisodeRecorder(env) if record else None
+        self.recorder = EpisodeRecorder(env) if record_episodes else None
         self.env = self.recorder or env
         self.on_progress = on_progress  # called as (env steps, last success) now and then
         self.on_evaluation = on_evaluation  # called with each new point of the curve
@@ -296,13 +296,13 @@ def train(
     gamma: float = 0.99,
     on_progress=None,
     on_evaluation=None,
-    record: bool = False,
+    record_episodes: bool = False,
     device: torch.device = CPU,
 ):
     """Trains one algorithm with one human on one task and seed: (algorithm, RunResult).
     Seeds torch, numpy's global generator and the env; one torch thread, deterministic torch.
     `on_evaluation` sees each point of the curve as it is made (and may stop the run by
-    raising). A recorded human's dataset is preloaded into the algorithm first; `record`
+    raising). A recorded human's dataset is preloaded into the algorithm first; `record_episodes`
     keeps every step (the result's `recorded` episodes, for a dataset). `device` holds the
     torch learners' networks (`resolve_device`).
 
@@ -329,7 +329,9 @@ def train(
     human = _human(human_config, task, seed) if cls.uses_human else None
     if human is not None and human.recording is not None:
         algorithm.preload(human.recording)
-    session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation, record)
+    session = Session(
+        task, human, budget, seed, algorithm, on_progress, on_evaluation, record_episodes
+    )
     try:
         algorithm.learn(session)
         return algorithm, session.result(gamma)

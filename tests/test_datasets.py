@@ -53,7 +53,7 @@ def test_a_collected_dataset_reloads_with_every_field_and_its_metadata(tmp_path,
     task = TASKS.get("reach-v3")
     human = {**HUMAN, "epsilon": 0.1}
     budget = Budget(env_steps=430, eval_every=200, eval_episodes=2, horizon=100)  # a cut episode
-    _, result = train(task, {"algo": "pvp"}, human, budget, 5, record=True)
+    _, result = train(task, {"algo": "pvp"}, human, budget, 5, record_episodes=True)
     metadata = {
         "description": "test",
         "task": "reach-v3",

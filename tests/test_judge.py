@@ -270,6 +270,27 @@ def test_fatigue_is_fitted_where_the_data_drift_and_needed_to_hold(dataset, task
     assert not check["epsilon_hat_drift"]["within"] and not check["kappa_hat_drift"]["within"]
 
 
+def test_the_cli_judges_and_fits_a_dataset_of_a_results_folder(tmp_path, capsys):
+    from benchsuite.cli import main
+
+    human = {"epsilon": 0.1, "kappa": 0.2, "delay": 1}
+    make_dataset(tmp_path / "datasets", "cli-v0", human, steps=1500, seed=1)
+    assert main(["human", "judge", f"{TASK}/cli-v0", "--results", str(tmp_path), "--json"]) == 0
+    judged = json.loads(capsys.readouterr().out)
+    assert judged["delay_read"] == 1
+    assert within(judged["epsilon_hat"], 0.1, judged["human_steps"])
+    assert main(["human", "fit", f"{TASK}/cli-v0", "--results", str(tmp_path), "--json"]) == 0
+    fitted = json.loads(capsys.readouterr().out)
+    assert fitted["config"]["model"] == "simulated"
+    assert fitted["config"]["delay"] == 1
+    assert fitted["check"]["holds"]
+    assert main(["human", "fit", f"{TASK}/cli-v0", "--results", str(tmp_path)]) == 0
+    shown = capsys.readouterr().out
+    assert "human: {model: simulated, epsilon: " in shown
+    assert "the fit holds" in shown
+    assert main(["human", "judge", f"{TASK}/absent-v0", "--results", str(tmp_path)]) == 2
+
+
 def fit_table(root: Path) -> str:
     """The fit-quality tables of docs/humans.md for the HUMANS above (made in `root`):
     `PYTHONPATH=. python tests/test_judge.py`."""

@@ -1,5 +1,7 @@
-"""`human inspect` (a simulated human over a stand-in agent: its figures) and `human
-calibrate` (its intervention rates over stand-in agents, per task)."""
+"""`human inspect` (a simulated human over a stand-in agent: its figures), `human
+calibrate` (its intervention rates over stand-in agents, per task), `human judge` (the
+figures of the human, a person or a simulated one, who made a dataset) and `human fit` (a
+simulated human fitted to that dataset, and whether the fit holds)."""
 
 import argparse
 import json
@@ -15,11 +17,13 @@ from benchsuite.cli.flags import (
     human_spec,
     json_flag,
     positive_int,
+    results_flag,
     seed_flag,
 )
 from benchsuite.cli.render import FIGURE_MEANINGS, console, fmt
 from benchsuite.errors import BadInput
 from benchsuite.humans import make_human
+from benchsuite.humans.rules import RULES
 from benchsuite.humans.simulated import task_rule
 from benchsuite.inspection import AGENTS
 from benchsuite.registry import TASKS
@@ -116,6 +120,127 @@ def cmd_human_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+JUDGE_FIGURES = {
+    "steps": "recorded steps",
+    "intervention_rate": "psi: share of the steps in the human's control",
+    "takeovers": "takeovers started",
+    "epsilon_hat": "the human's own violating actions, per step in control",
+    "kappa_hat": "violating proposals let through, per free decision on one",
+    "false_alarm_hat": "takeovers on a compliant proposal, per free decision on one",
+    "takeover_length_mean": "steps per takeover (mean)",
+    "takeover_length_max": "steps of the longest takeover",
+    "reaction_delay_mean": "steps from the first violating proposal to the takeover (mean)",
+    "delay_read": "the reaction delay the decisions are read with",
+    "violations_discounted": "S: discounted violations per episode",
+    "bound": "(kappa + epsilon psi) / (1 - gamma)",
+}
+
+
+def _recording(args: argparse.Namespace):
+    from benchsuite.datasets.store import datasets_root, read_dataset
+
+    recording = read_dataset(args.dataset, datasets_root(args.results))
+    return recording, TASKS.get(recording.task)
+
+
+def cmd_human_judge(args: argparse.Namespace) -> int:
+    from benchsuite.datasets.judge import judge
+
+    recording, task = _recording(args)
+    with console.status(f"judging {recording.id} with the intention rule of {task.name}"):
+        report = judge(recording, task, args.rule, args.threshold, args.windows, args.delay)
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    table = Table(
+        title=f"the human of {recording.id}, judged by rule {report['rule']} "
+        f"(threshold {fmt(report['threshold'])})"
+    )
+    for column in ("figure", "value", "meaning"):
+        table.add_column(column, justify="right" if column == "value" else "left")
+    for key, meaning in JUDGE_FIGURES.items():
+        table.add_row(key, fmt(report[key]), meaning)
+    console.print(table)
+    windows = Table(title="per stretch of the run (fatigue shows as a drift)")
+    keys = ("intervention_rate", "epsilon_hat", "kappa_hat", "false_alarm_hat")
+    for column in ("from step", *keys):
+        windows.add_column(column, justify="right")
+    for window in report["windows"]:
+        windows.add_row(str(window["first_step"]), *(fmt(window[key]) for key in keys))
+    console.print(windows)
+    for key, drift in report["drift"].items():
+        if drift["slope"] is None:
+            verdict = f"too few outcomes ({drift['n']}) for a trend"
+        else:
+            found = "drift detected" if drift["detected"] else "no drift detected"
+            verdict = (
+                f"slope {drift['slope']:+.3f} [{drift['low']:+.3f}, {drift['high']:+.3f}] "
+                f"from the run's start to its end: {found}"
+            )
+        console.print(f"{key}: {verdict}", highlight=False)
+    return 0
+
+
+def cmd_human_fit(args: argparse.Namespace) -> int:
+    from benchsuite.datasets.judge import fit, fit_holds
+
+    recording, task = _recording(args)
+    fatigue = {"auto": None, "yes": True, "no": False}[args.fatigue]
+    with console.status(f"fitting a simulated human to {recording.id}"):
+        config = fit(recording, task, args.rule, args.threshold, args.windows, fatigue)
+        check = None if args.no_check else fit_holds(recording, task, config, args.seed)
+    fitted = config.model_dump(mode="json", exclude_defaults=True)
+    if args.json:
+        print(json.dumps({"config": {"model": "simulated", **fitted}, "check": check}, indent=2))
+        return 0
+    flow = ", ".join(f"{key}: {json.dumps(_rounded(value))}" for key, value in fitted.items())
+    console.print(f"human: {{model: simulated, {flow}}}", highlight=False, soft_wrap=True)
+    if check is None:
+        return 0
+    table = Table(
+        title=f"the fit replayed over the {check['episodes']} recorded episodes' proposals "
+        f"(seed {check['seed']}): fitted minus person, {check['level']:.0%} intervals for "
+        "all figures together"
+    )
+    for column in ("figure", "person", "fitted", "interval", "within"):
+        table.add_column(column, justify="left" if column == "figure" else "right")
+    for name, entry in check["figures"].items():
+        interval = "-" if entry["low"] is None else f"[{entry['low']:+.3f}, {entry['high']:+.3f}]"
+        within = {True: "yes", False: "NO", None: "-"}[entry["within"]]
+        table.add_row(name, fmt(entry["person"]), fmt(entry["fitted"]), interval, within)
+    console.print(table)
+    console.print("the fit holds" if check["holds"] else "the fit does NOT hold on every figure")
+    return 0
+
+
+def _rounded(value):
+    """A fitted value as printed for a suite: floats to 4 decimals (--json gives them whole)."""
+    if isinstance(value, float):
+        return round(value, 4)
+    if isinstance(value, dict):
+        return {key: _rounded(item) for key, item in value.items()}
+    return value
+
+
+def _dataset_flags(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("dataset", help="TASK/NAME-vN, as `benchsuite dataset list` shows them")
+    results_flag(parser, "the results folder whose datasets/ holds it")
+    parser.add_argument(
+        "--rule",
+        choices=sorted(RULES),
+        help="the intention rule C that judges (default: the one the dataset's human used)",
+    )
+    parser.add_argument(
+        "--threshold", type=float, help="the rule's threshold (default: the dataset's)"
+    )
+    parser.add_argument(
+        "--windows",
+        type=positive_int,
+        default=5,
+        help="equal stretches of the run whose figures show fatigue (default: 5)",
+    )
+
+
 def _describe_spec(spec: dict) -> str:
     return (
         ", ".join(f"{key}={value}" for key, value in spec.items() if key != "model") or "defaults"
@@ -123,8 +248,13 @@ def _describe_spec(spec: dict) -> str:
 
 
 def add_human(commands) -> None:
-    """`benchsuite human inspect|calibrate`."""
-    human = group(commands, "human", "simulated humans, measured", "human_command")
+    """`benchsuite human inspect|calibrate|judge|fit`."""
+    human = group(
+        commands,
+        "human",
+        "humans measured: simulated ones, and those behind a dataset",
+        "human_command",
+    )
     inspect = command(human, "inspect", "a human over a stand-in agent: its figures")
     inspect.add_argument("--task", required=True, help="a task name (benchsuite list)")
     human_flags(inspect)
@@ -160,3 +290,35 @@ def add_human(commands) -> None:
         "--format", choices=("table", "markdown", "json"), default="table", help="what is printed"
     )
     calibrate.set_defaults(handler=cmd_human_calibrate)
+
+    judged = command(
+        human,
+        "judge",
+        "the figures of the human who made a dataset (a person's or a simulated human's)",
+    )
+    _dataset_flags(judged)
+    judged.add_argument(
+        "--delay",
+        type=int,
+        help="the reaction delay to read decisions with (default: the most frequent one)",
+    )
+    json_flag(judged)
+    judged.set_defaults(handler=cmd_human_judge)
+
+    fitted = command(human, "fit", "a simulated human fitted to a dataset, and its check")
+    _dataset_flags(fitted)
+    fitted.add_argument(
+        "--fatigue",
+        choices=("auto", "yes", "no"),
+        default="auto",
+        help="fit fatigue: where the judge detects a rise of epsilon or kappa (auto), "
+        "always, never (default: auto)",
+    )
+    fitted.add_argument(
+        "--no-check", action="store_true", help="skip the replay that checks the fit"
+    )
+    fitted.add_argument(
+        "--seed", type=int, help="the replay's seed (default: one past the dataset's own)"
+    )
+    json_flag(fitted)
+    fitted.set_defaults(handler=cmd_human_fit)

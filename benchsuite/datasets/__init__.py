@@ -1,9 +1,10 @@
 """Datasets of human interventions in Minari's format: recorded by `benchsuite collect` (or by
-a suite's `datasets:` section), replayed by the `dataset` human, measured by `dataset inspect`.
+a suite's `datasets:` section), replayed by the `dataset` human, measured by `dataset inspect`. The episode recorder is benchsuite/recording.py; a collection
+run is benchsuite/runner/collect.py.
 
-    record.py   EpisodeRecorder: the Gymnasium wrapper that keeps every step of a run
     store.py    where datasets live, writing them with Minari, reading and checking them
-    collect.py  one collection run (an algorithm with a simulated human) into a dataset
+    recipe.py   a suite's recipe of a dataset (the algorithm and simulated human collecting it)
+    human.py    the recorded human: a dataset in the loop, with an optional online human
     quality.py  the data-quality figures of a dataset
     judge.py    the person in a dataset, measured; a simulated human fitted to it
 """

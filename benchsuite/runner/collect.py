@@ -89,7 +89,7 @@ def _collect(task_name: str, name: str, made: dict, root, force, on_progress) ->
         budget,
         made["seed"],
         on_progress=on_progress,
-        record=True,
+        record_episodes=True,
     )
     metadata = {
         "description": (
@@ -153,16 +153,13 @@ def collect_missing(
 ) -> list[str]:
     """Collects the `absent` datasets of a suite (`missing`) on `workers` processes; returns
     the errors (empty when every one was written). `on_done(identifier, error)` as each ends."""
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from multiprocessing import get_context
+    from concurrent.futures import as_completed
 
-    from benchsuite.provenance import worker_init
+    from benchsuite.provenance import worker_pool
 
     budget = suite.budget
     errors = []
-    with ProcessPoolExecutor(
-        min(workers, len(absent)), mp_context=get_context("spawn"), initializer=worker_init
-    ) as pool:
+    with worker_pool(min(workers, len(absent))) as pool:
         futures = {
             pool.submit(collect, task, name, suite.datasets[name], budget, root, exist_ok=True): (
                 task,

@@ -8,12 +8,11 @@
 """
 
 import functools
-import multiprocessing
 import os
 import time
 import traceback
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,7 +25,7 @@ from benchsuite.files import (
     write_yaml,
 )
 from benchsuite.plan import RunSpec, run_configs
-from benchsuite.provenance import repro, worker_init
+from benchsuite.provenance import repro, worker_pool
 from benchsuite.records import (
     SUMMARY_FIGURES,
     CurvePoint,
@@ -71,14 +70,14 @@ def status_of(run_dir: Path) -> str:
 
 def log_execution(results: Path, outcome: "Outcome", executor: str, command: list[str]) -> dict:
     """Appends the execution's figures (Outcome.execution) to the folder's log; returns them."""
-    record = {
+    execution = {
         "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "executor": executor,
         "command": command,
         **outcome.execution(),
     }
-    append_json_line(results / EXECUTIONS_FILE, record)
-    return record
+    append_json_line(results / EXECUTIONS_FILE, execution)
+    return execution
 
 
 def to_execute(runs: list[RunSpec], results: Path, force: bool, retry_failed: bool) -> list:
@@ -231,8 +230,7 @@ def execute(
     """Runs `runs` on `workers` local processes; calls back as runs finish."""
     outcome = Outcome(workers=workers)
     start = time.perf_counter()
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(workers, mp_context=context, initializer=worker_init) as pool:
+    with worker_pool(workers) as pool:
         futures = {}
         for run in runs:
             run_dir = results / run.run_id

@@ -40,7 +40,7 @@ def run_rounds(
     comparisons = suite.comparisons()
     alpha = suite.decide.alpha
     done: list[dict] = []
-    record = {
+    account = {
         "suite": suite.name,
         "alpha": alpha,
         "comparisons": [comparison.model_dump() for comparison in comparisons],
@@ -58,22 +58,22 @@ def run_rounds(
         done.append({"seeds": count, "comparisons": [_brief(e) for e in entries]})
         unresolved = sum(entry["verdict"] == "unresolved" for entry in entries)
         if status != 0 or missing:
-            record["stopped"] = (
+            account["stopped"] = (
                 f"stopped after the round of {count} seeds: "
                 + (f"{missing} of its runs are not finished" if missing else "runs failed")
                 + " (run the command again, with --retry-failed for failed runs)"
             )
         elif resolved(entries):
-            record["stopped"] = f"every comparison decided at {count} seeds"
+            account["stopped"] = f"every comparison decided at {count} seeds"
         elif index == len(counts) - 1:
-            record["stopped"] = (
+            account["stopped"] = (
                 f"{unresolved} of {len(entries)} comparisons unresolved at {count} seeds, "
                 f"the most the design allows"
             )
-        write_json(results / ROUNDS_FILE, record)
+        write_json(results / ROUNDS_FILE, account)
         if on_round is not None:
-            on_round(record, entries)
-        if record["stopped"] is not None:
+            on_round(account, entries)
+        if account["stopped"] is not None:
             break
     return status
 

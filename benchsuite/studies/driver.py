@@ -14,9 +14,9 @@ parameters are queued again, so a killed study resumes where it was.
 """
 
 import fcntl
-import multiprocessing
-import sys
 import time
+from concurrent.futures import Future
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -26,7 +26,7 @@ from rich.console import Console
 
 from benchsuite.errors import BadInput
 from benchsuite.files import owner_gone, this_process
-from benchsuite.provenance import worker_init
+from benchsuite.provenance import worker_pool
 from benchsuite.runner.execute import RunOptions
 from benchsuite.studies.config import StudySpec, load_study
 from benchsuite.studies.space import base_values, grid, suggest
@@ -251,9 +251,12 @@ def work(
     return failed
 
 
-def _worker_main(*args) -> None:
-    worker_init()
-    sys.exit(1 if work(*args) else 0)
+def _failed(future: Future) -> bool:
+    """Whether a worker's trials failed, or the worker died."""
+    try:
+        return future.result() > 0
+    except BrokenProcessPool:
+        return True
 
 
 def run_study(
@@ -275,14 +278,8 @@ def run_study(
     if workers == 1:
         failed = work(*args) > 0
     else:
-        context = multiprocessing.get_context("spawn")
-        processes = [
-            context.Process(target=_worker_main, args=(*args, worker)) for worker in range(workers)
-        ]
-        for process in processes:
-            process.start()
-        for process in processes:
-            process.join()
-        failed = any(process.exitcode != 0 for process in processes)
+        with worker_pool(workers) as pool:
+            futures = [pool.submit(work, *args, worker) for worker in range(workers)]
+            failed = any(_failed(future) for future in futures)
     study = load_existing(suite.name, storage_for(suite.name, results, url)[0])
     return study, spec, storage_name, failed
