@@ -82,7 +82,9 @@ def test_a_learner_trains_saves_and_loads_on_the_device(reach, tmp_path, learner
     np.testing.assert_array_equal(fresh.act(obs), action)
     if device == "cpu":  # the CPU is the default
         _, default = train(task, spec, HUMAN, BUDGET, 0)
-        assert _untimed(default.curve) == _untimed(result.curve)
+        assert _untimed([p.row() for p in default.curve]) == _untimed(
+            [p.row() for p in result.curve]
+        )
         assert _untimed(default.train_log) == _untimed(result.train_log)
 
 

@@ -509,9 +509,9 @@ def test_learn_logs_the_pvp_figures_and_the_curve_carries_the_ratio(reach):
     ratios = [row["ratio"] for row in rows]
     assert ratios == sorted(ratios, reverse=True) and ratios[0] > ratios[-1]  # 4 -> 1
     assert algo.curve_extras() == {"ratio": pytest.approx(1.0)}  # progress 1 at the last step
-    assert [point["env_steps"] for point in result.curve] == [0, 150]
-    assert result.curve[0]["ratio"] == 4.0
-    assert result.curve[-1]["ratio"] == pytest.approx(1.0)
+    assert [point.env_steps for point in result.curve] == [0, 150]
+    assert result.curve[0].extras["ratio"] == 4.0
+    assert result.curve[-1].extras["ratio"] == pytest.approx(1.0)
 
 
 def test_save_and_load_restore_the_policy(reach, tmp_path):
