@@ -16,6 +16,7 @@ LAYERS = [
     ["tasks", "provenance"],  # task families; what a result was made with
     ["evaluation", "humans"],  # the agent alone on fixed goals; the humans in the loop
     ["control", "experts", "datasets"],  # shared control; recorded humans and their data
+    ["video"],  # episodes rendered offscreen: a policy alone, a dataset replayed
     ["algorithms"],
     ["training", "inspection"],  # one run; one human over stand-in agents
     ["config", "saved", "perf"],  # suites; a finished run's policy; training speed

@@ -8,6 +8,7 @@ Exit codes: 0 success; 1 some runs failed; 2 bad input (no traceback unless --de
 
 import argparse
 import multiprocessing
+import os
 import signal
 import traceback
 
@@ -73,6 +74,10 @@ def main(argv: list[str] | None = None) -> int:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, _interrupt)
     try:
+        if "MUJOCO_GL" in os.environ:  # MuJoCo's import fails on a value it does not know
+            from benchsuite.video import check_gl_variable
+
+            check_gl_variable()
         return args.handler(args)
     except BadInput as error:
         if args.debug:

@@ -1,7 +1,9 @@
-"""`collect` (a dataset of human interventions from one training run), `dataset inspect`
-and `dataset list`; and the collection of the datasets a suite or study needs first."""
+"""`collect` (a dataset of human interventions from one training run), `dataset inspect`,
+`dataset list` and `dataset replay` (open loop, optionally to a video); and the collection of
+the datasets a suite or study needs first."""
 
 import argparse
+import dataclasses
 import json
 
 from rich.table import Table
@@ -16,6 +18,7 @@ from benchsuite.cli.flags import (
     positive_float,
     results_flag,
     seed_flag,
+    video_flags,
 )
 from benchsuite.cli.render import FIGURE_MEANINGS, console, errors, fmt
 from benchsuite.registry import TASKS
@@ -74,6 +77,57 @@ def cmd_dataset_inspect(args: argparse.Namespace) -> int:
         highlight=False,
     )
     return 0
+
+
+def cmd_dataset_replay(args: argparse.Namespace) -> int:
+    import time
+    from pathlib import Path
+
+    from benchsuite.datasets.store import datasets_root, read_dataset
+    from benchsuite.video import VideoFile, parse_size, replay_episodes, use_backend
+
+    size = parse_size(args.video_size)
+    recording = read_dataset(args.dataset, datasets_root(args.results))
+    task = TASKS.get(recording.task)
+    horizon = recording.metadata["budget"].get("horizon")
+    backend = use_backend() if args.video else None
+    start = time.perf_counter()
+    if args.video:
+        with VideoFile(Path(args.video), size) as video:
+            played = replay_episodes(
+                video, task, recording, args.episodes, args.frame_every, horizon
+            )
+        frames = video.frames
+    else:
+        played = replay_episodes(None, task, recording, args.episodes, horizon=horizon)
+        frames = 0
+    seconds = time.perf_counter() - start
+    drift = max(episode.drift or 0.0 for episode in played)
+    report = {
+        "dataset": recording.id,
+        "video": args.video,
+        "backend": backend,
+        "frames": frames,
+        "seconds": seconds,
+        "max_drift": drift,
+        "per_episode": [dataclasses.asdict(episode) for episode in played],
+    }
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    where = f"{args.video}: {frames} frames ({backend}), " if args.video else ""
+    console.print(
+        f"{recording.id}: {len(played)} episodes replayed open loop, {where}"
+        f"{sum(episode.steps for episode in played)} steps in {seconds:.1f} s; largest "
+        f"|replayed - recorded| observation {drift:.2g}"
+        + (" (the replay drifted from the recording)" if drift > DRIFT_TOLERANCE else ""),
+        highlight=False,
+    )
+    return 0
+
+
+DRIFT_TOLERANCE = 1e-6
+"""A replay whose observations differ more from the recorded ones is reported as drifted."""
 
 
 def _print_quality(figures: dict) -> None:
@@ -189,8 +243,17 @@ def add_dataset(commands) -> None:
         help="goal coverage: distance to a played goal",
     )
     dataset_list = command(dataset, "list", "the datasets in RESULTS/datasets")
-    for sub in (dataset_inspect, dataset_list):
+    dataset_replay = command(
+        dataset,
+        "replay",
+        "replay a dataset's episodes open loop (its goals, its actions), optionally to a video; "
+        "reports how far the replayed observations drift from the recorded ones",
+    )
+    dataset_replay.add_argument("dataset", help="TASK/NAME-vN, e.g. reach-v3/pvp-v0")
+    video_flags(dataset_replay, "--episodes")
+    for sub in (dataset_inspect, dataset_list, dataset_replay):
         results_flag(sub, "the results folder whose datasets/ holds them")
         json_flag(sub)
     dataset_inspect.set_defaults(handler=cmd_dataset_inspect)
     dataset_list.set_defaults(handler=cmd_dataset_list)
+    dataset_replay.set_defaults(handler=cmd_dataset_replay)

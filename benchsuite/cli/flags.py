@@ -178,3 +178,26 @@ def parse_mapping(text: str, flag: str) -> dict:
     if not isinstance(value, dict):
         raise BadInput(f"{flag}: expected a mapping like '{{algo: pvp}}', got {text!r}")
     return value
+
+
+def video_flags(parser: argparse.ArgumentParser, episodes_flag: str) -> None:
+    """--video PATH and how it is rendered: `episodes_flag` names the flag of its episodes."""
+    parser.add_argument(
+        "--video",
+        metavar="PATH",
+        help="render the episodes offscreen to this MP4, who was in control marked on every "
+        "frame (needs EGL or OSMesa: docs/video.md)",
+    )
+    parser.add_argument(
+        episodes_flag, type=positive_int, default=1, help="episodes to replay or render"
+    )
+    parser.add_argument(
+        "--frame-every",
+        type=positive_int,
+        default=1,
+        metavar="K",
+        help="render every K-th step (a frame costs about 0.2 s of CPU here: docs/video.md)",
+    )
+    parser.add_argument(
+        "--video-size", default="320x240", metavar="WxH", help="frame size in pixels, both even"
+    )

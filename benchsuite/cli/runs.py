@@ -22,6 +22,7 @@ from benchsuite.cli.flags import (
     seed_flag,
     set_flag,
     tensorboard_flag,
+    video_flags,
 )
 from benchsuite.cli.render import FIGURE_MEANINGS, console, errors, fmt
 from benchsuite.devices import resolve_device
@@ -254,6 +255,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from benchsuite.saved import evaluate_saved
 
     run_dir = Path(args.run)
+    if args.video:
+        return _evaluate_video(args, run_dir)
     episodes, seconds = evaluate_saved(run_dir, args.episodes, args.until_success, args.goals)
     recorded = read_summary(run_dir)
     report = {
@@ -287,6 +290,65 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         f"success {report['success']:.2f} (the run's final evaluation, on its fixed goals: "
         f"{fmt(report['run_final_success'])}), return {report['return']:.1f}, "
         f"{report['steps']} steps in {seconds:.1f} s",
+        highlight=False,
+    )
+    return 0
+
+
+def _evaluate_video(args: argparse.Namespace, run_dir: Path) -> int:
+    """`evaluate --video`: the saved policy alone on the first goals, rendered."""
+    import time
+
+    import torch
+
+    from benchsuite.saved import load_policy, read_spec
+    from benchsuite.video import VideoFile, parse_size, record_policy, use_backend
+
+    size = parse_size(args.video_size)
+    torch.set_num_threads(1)
+    algorithm, task, budget = load_policy(run_dir)
+    if args.goals == "fixed":
+        goals = task.eval_goals(args.video_episodes)
+    else:  # the first goals the run's training env drew
+        env = task.make_env(read_spec(run_dir)["seed"], budget.get("horizon"))
+        goals = []
+        for _ in range(args.video_episodes):
+            env.reset()
+            goals.append(env.unwrapped.goal)  # type: ignore[attr-defined]
+        env.close()
+    until_success = args.until_success
+    if until_success is None:
+        until_success = budget.get("eval_until_success", False)
+    backend = use_backend()
+    start = time.perf_counter()
+    with VideoFile(Path(args.video), size) as video:
+        played = record_policy(
+            video,
+            task,
+            algorithm.act,
+            goals,
+            budget.get("horizon"),
+            until_success,
+            args.frame_every,
+        )
+    seconds = time.perf_counter() - start
+    report = {
+        "run": str(run_dir),
+        "video": args.video,
+        "backend": backend,
+        "frames": video.frames,
+        "size": list(size),
+        "seconds": seconds,
+        "per_episode": [dataclasses.asdict(episode) for episode in played],
+    }
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    console.print(
+        f"{args.video}: {len(played)} episodes of the policy alone on "
+        f"{'fixed' if args.goals == 'fixed' else 'training'} goals, {video.frames} frames of "
+        f"{size[0]}x{size[1]} ({backend}) in {seconds:.1f} s; solved "
+        + ", ".join("yes" if episode.success else "no" for episode in played),
         highlight=False,
     )
     return 0
@@ -385,6 +447,7 @@ def add_evaluate(commands) -> None:
         help="fixed: the held-out evaluation goals every run of the task plays (the run's "
         "final success); train: the first goals of the run's training env, its own seed",
     )
+    video_flags(evaluation, "--video-episodes")
     json_flag(evaluation)
     evaluation.set_defaults(handler=cmd_evaluate)
 

@@ -1,6 +1,7 @@
 """Datasets of human interventions in Minari's format: recorded by `benchsuite collect` (or by
-a suite's `datasets:` section), replayed by the `dataset` human, measured by `dataset inspect`. The episode recorder is benchsuite/recording.py; a collection
-run is benchsuite/runner/collect.py.
+a suite's `datasets:` section), replayed by the `dataset` human, measured by `dataset inspect`,
+rendered by `dataset replay --video` (benchsuite/video.py). The episode recorder is
+benchsuite/recording.py; a collection run is benchsuite/runner/collect.py.
 
     store.py    where datasets live, writing them with Minari, reading and checking them
     recipe.py   a suite's recipe of a dataset (the algorithm and simulated human collecting it)

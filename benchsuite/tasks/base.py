@@ -19,6 +19,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from benchsuite.errors import BadInput
+
 Expert = Callable[[np.ndarray], np.ndarray]
 """A scripted policy: observation in, an action inside the action box out."""
 
@@ -57,6 +59,12 @@ class Task(ABC):
     @abstractmethod
     def make_expert(self) -> Expert:
         """The task's scripted expert, its actions clipped to the action box."""
+
+    def make_render_env(self, seed: int, horizon: int | None, size: tuple[int, int]) -> gym.Env:
+        """An env as `make_env` makes it whose `render()` returns an RGB frame of `size`
+        (width, height), rendered offscreen (benchsuite.video). A task that cannot render
+        says so."""
+        raise BadInput(f"task {self.name} ({self.family}) cannot render frames for a video")
 
     def make_advisor(self) -> Advisor:
         """The expert as the simulated human consults it (a Gaussian expert overrides this)."""

@@ -11,6 +11,7 @@ benchmark instead:
 """
 
 import functools
+import gc
 import pickle
 import warnings
 from collections.abc import Callable
@@ -32,18 +33,36 @@ EVAL_GOAL_SEED = 20_231_214
 """Seed of the evaluation goals: a constant, so they do not depend on any run's seed."""
 
 DEFAULT_HORIZON = 500
+CAMERA = "corner3"
+"""The camera of rendered frames: Meta-World's view from above the table's far corner."""
 
 
 class MetaWorldEnv(gym.Env):
     """One Meta-World task with the goal observable, goals seeded by the benchmark."""
 
-    metadata = {"render_modes": []}  # noqa: RUF012  gymnasium declares it an instance field
+    metadata = {"render_modes": ["rgb_array"]}  # noqa: RUF012  gymnasium: an instance field
 
-    def __init__(self, task_name: str, horizon: int = DEFAULT_HORIZON, seed: int = 0):
+    def __init__(
+        self,
+        task_name: str,
+        horizon: int = DEFAULT_HORIZON,
+        seed: int = 0,
+        render_size: tuple[int, int] | None = None,
+    ):
+        """`render_size` (width, height): `render()` returns that RGB frame, offscreen, from
+        Meta-World's `corner3` camera (MuJoCo picks its GL backend from MUJOCO_GL)."""
         self.task_name = task_name
         self.horizon = horizon
         env_cls = ALL_V3_ENVIRONMENTS[task_name]
-        self._sim = env_cls()
+        if render_size is None:
+            self._sim = env_cls()
+            self.render_mode = None
+        else:
+            width, height = render_size
+            self._sim = env_cls(
+                render_mode="rgb_array", camera_name=CAMERA, width=width, height=height
+            )
+            self.render_mode = "rgb_array"
         self._sim.max_path_length = horizon
         # set_task switches on the observable goal and the task's own setup; the placeholder
         # goal is never used for an episode: every reset sets a sampled or a given goal first.
@@ -77,6 +96,12 @@ class MetaWorldEnv(gym.Env):
         info["is_success"] = self._succeeded
         return obs, float(reward), terminated, truncated, info
 
+    def render(self) -> np.ndarray:
+        if self.render_mode is None:
+            raise RuntimeError("made without a render_size: it cannot render")
+        # MuJoCo reads its pixels from the bottom row up; Meta-World returns them so
+        return np.ascontiguousarray(np.flipud(self._sim.render()))
+
     @property
     def goal(self) -> np.ndarray:
         """The goal (Meta-World's random vector) of the current episode."""
@@ -84,6 +109,13 @@ class MetaWorldEnv(gym.Env):
 
     def close(self):
         self._sim.close()
+        renderer = self._sim.mujoco_renderer
+        if renderer is not None and renderer.viewer is not None:
+            # The viewer's GL context frees itself again when collected: let that happen now,
+            # while the GL libraries are loaded, not at the interpreter's exit (a traceback).
+            renderer._viewers.clear()
+            renderer.viewer = None
+            gc.collect()
 
 
 def _task_record(task_name: str, env_cls: type, rand_vec: np.ndarray) -> MetaWorldTaskRecord:
@@ -102,6 +134,11 @@ class MetaWorldTask(Task):
 
     def make_env(self, seed: int, horizon: int | None = None) -> MetaWorldEnv:
         return MetaWorldEnv(self.name, horizon or self.default_horizon, seed=seed)
+
+    def make_render_env(
+        self, seed: int, horizon: int | None, size: tuple[int, int]
+    ) -> MetaWorldEnv:
+        return MetaWorldEnv(self.name, horizon or self.default_horizon, seed, render_size=size)
 
     def eval_goals(self, n: int) -> list[np.ndarray]:
         return list(_eval_goals(self.name, n))
