@@ -82,11 +82,16 @@ def use_backend() -> str:
                 f"it ({PACKAGES}), or unset MUJOCO_GL to let benchsuite try egl, then osmesa"
             )
         return chosen
-    for backend in BACKENDS:
-        if _renders(backend):
-            os.environ["MUJOCO_GL"] = backend
-            return backend
-    raise BadInput(f"no offscreen rendering backend works here: install one ({PACKAGES})")
+    found = find_backend()
+    if found is None:
+        raise BadInput(f"no offscreen rendering backend works here: install one ({PACKAGES})")
+    os.environ["MUJOCO_GL"] = found
+    return found
+
+
+def find_backend() -> str | None:
+    """The first of egl, osmesa that can render here, or None."""
+    return next((backend for backend in BACKENDS if _renders(backend)), None)
 
 
 @functools.cache
