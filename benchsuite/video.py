@@ -11,7 +11,7 @@ the episode has succeeded so far. `record_policy` plays a policy alone (every fr
 alone"); `replay_episodes` replays a dataset's episodes open loop: each is reset to its stored
 goal and its recorded actions are executed, each frame marked from the stored `takeover`.
 
-Rendering needs an OpenGL backend that works without a display: EGL (Debian: libegl1 and
+Rendering needs an OpenGL backend that works without a display: EGL (Debian: libegl1, libegl-mesa0,
 libgl1-mesa-dri) or OSMesa (libosmesa6). MuJoCo reads MUJOCO_GL when it makes its first GL
 context, not only at import: `use_backend` honours MUJOCO_GL when it is set, else probes egl,
 then osmesa, each in a subprocess (a failed backend leaves PyOpenGL bound to its platform in
@@ -49,7 +49,10 @@ BACKENDS = ("egl", "osmesa")
 """The offscreen backends tried, in order, when MUJOCO_GL is not set."""
 KNOWN_BACKENDS = (*BACKENDS, "glfw")
 """The values of MUJOCO_GL benchsuite accepts (glfw needs a display)."""
-PACKAGES = "EGL: apt-get install libegl1 libgl1-mesa-dri; or OSMesa: apt-get install libosmesa6"
+PACKAGES = (
+    "EGL: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri; "
+    "or OSMesa: apt-get install libosmesa6"
+)
 _PROBE = (
     "import mujoco.{0} as gl; context = gl.GLContext(8, 8); context.make_current(); context.free()"
 )

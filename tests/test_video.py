@@ -38,7 +38,9 @@ algorithms:
 SIZE = (160, 120)
 
 needs_rendering = pytest.mark.skipif(
-    os.environ.get("MUJOCO_GL") is None and find_backend() is None,
+    os.environ.get("MUJOCO_GL") is None
+    and not os.environ.get("BENCHSUITE_REQUIRE_RENDERING")  # CI (.ci/run) fails instead
+    and find_backend() is None,
     reason="no offscreen rendering backend here: install EGL (libegl1 libgl1-mesa-dri) or "
     "OSMesa (libosmesa6), as .ci/run does",
 )

@@ -196,7 +196,7 @@ def video_flags(parser: argparse.ArgumentParser, episodes_flag: str) -> None:
         type=positive_int,
         default=1,
         metavar="K",
-        help="render every K-th step (a frame costs about 0.2 s of CPU here: docs/video.md)",
+        help="render every K-th step (a 320x240 frame costs about 0.25 s of CPU: docs/video.md)",
     )
     parser.add_argument(
         "--video-size", default="320x240", metavar="WxH", help="frame size in pixels, both even"
