@@ -1,9 +1,9 @@
 """Episodes rendered offscreen to an MP4, who was in control marked on every frame:
 
-    size = parse_size("320x240")
-    with VideoFile(Path("out.mp4"), size) as video:
+    with VideoFile(Path("policy.mp4"), parse_size("320x240")) as video:
         played = record_policy(video, task, policy, task.eval_goals(1), horizon=500)
-    replayed = replay_episodes(video, task, recording, episodes=1)
+    with VideoFile(Path("replay.mp4"), (320, 240)) as video:
+        replayed = replay_episodes(video, task, recording, episodes=1)  # video=None: no frames
 
 Each frame carries a border in the colour of who chose the action that led to it (blue: the
 agent, orange: the human) and a label: the episode, the step, who was in control and whether
@@ -11,12 +11,13 @@ the episode has succeeded so far. `record_policy` plays a policy alone (every fr
 alone"); `replay_episodes` replays a dataset's episodes open loop: each is reset to its stored
 goal and its recorded actions are executed, each frame marked from the stored `takeover`.
 
-Rendering needs an OpenGL backend that works without a display: EGL (Debian: libegl1, libegl-mesa0,
-libgl1-mesa-dri) or OSMesa (libosmesa6). MuJoCo reads MUJOCO_GL when it makes its first GL
-context, not only at import: `use_backend` honours MUJOCO_GL when it is set, else probes egl,
-then osmesa, each in a subprocess (a failed backend leaves PyOpenGL bound to its platform in
-the process that tried it), and sets MUJOCO_GL for this process before the first frame; a set
-MUJOCO_GL that cannot render here is bad input too, before any frame.
+Rendering needs an OpenGL backend that works without a display: EGL (Debian: libegl1,
+libegl-mesa0, libgl1-mesa-dri) or OSMesa (libosmesa6). Gymnasium's MuJoCo renderer reads
+MUJOCO_GL when it makes its first GL context, not only MuJoCo at import: `use_backend`
+honours MUJOCO_GL when it is set, else probes egl, then osmesa, each in a subprocess (a failed
+backend leaves PyOpenGL bound to its platform in the process that tried it), and sets
+MUJOCO_GL for this process before the first frame; a set MUJOCO_GL that cannot render here is
+bad input too, before any frame.
 """
 
 import functools
@@ -62,12 +63,19 @@ def border_width(size: Size) -> int:
     return max(4, min(size) // 20)
 
 
-def check_gl_variable() -> None:
-    """MUJOCO_GL, when set, names a backend MuJoCo knows (MuJoCo's import fails otherwise)."""
-    value = os.environ.get("MUJOCO_GL")
-    if value is not None and value.lower().strip() not in (*KNOWN_BACKENDS, ""):
+MUJOCO_VALUES: tuple[str, ...] = (*KNOWN_BACKENDS, "glx", "enable", "enabled", "on", "true")
+MUJOCO_VALUES += ("1", "disable", "disabled", "off", "false", "0")
+"""The values of MUJOCO_GL that MuJoCo's import accepts on Linux (it fails on any other)."""
+
+
+def check_gl_variable(to_render: bool = False) -> None:
+    """MUJOCO_GL, when set, is a value MuJoCo's import accepts (every command imports it) and,
+    `to_render`, names a backend benchsuite renders with."""
+    value = os.environ.get("MUJOCO_GL", "").lower().strip()
+    if value and value not in (KNOWN_BACKENDS if to_render else MUJOCO_VALUES):
         raise BadInput(
-            f"MUJOCO_GL={value!r} is not a rendering backend MuJoCo knows: set it to one of "
+            f"MUJOCO_GL={value!r} is not a rendering backend "
+            f"{'benchsuite renders with' if to_render else 'MuJoCo knows'}: set it to one of "
             f"{', '.join(KNOWN_BACKENDS)} or unset it (benchsuite then picks egl or osmesa); "
             f"the Debian packages of the offscreen ones: {PACKAGES}"
         )
@@ -76,7 +84,7 @@ def check_gl_variable() -> None:
 def use_backend() -> str:
     """The GL backend this process renders with, set in MUJOCO_GL: its value if set, else
     the first of egl, osmesa whose context a subprocess could make."""
-    check_gl_variable()
+    check_gl_variable(to_render=True)
     chosen = os.environ.get("MUJOCO_GL", "").lower().strip()
     if chosen:
         if not _renders(chosen):
@@ -210,7 +218,7 @@ class _Renderer:
 
 
 def _label(episode: int, step: int, who: str, success: bool) -> str:
-    return f"ep {episode} | step {step} | {who}" + (" | success" if success else "")
+    return f"ep {episode}  step {step}  {who}" + ("  success" if success else "")
 
 
 def record_policy(
