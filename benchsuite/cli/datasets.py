@@ -250,7 +250,7 @@ def add_dataset(commands) -> None:
         "reports how far the replayed observations drift from the recorded ones",
     )
     dataset_replay.add_argument("dataset", help="TASK/NAME-vN, e.g. reach-v3/pvp-v0")
-    video_flags(dataset_replay, "--episodes")
+    video_flags(dataset_replay, "--episodes", "the dataset's first N episodes are replayed")
     for sub in (dataset_inspect, dataset_list, dataset_replay):
         results_flag(sub, "the results folder whose datasets/ holds them")
         json_flag(sub)

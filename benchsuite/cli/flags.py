@@ -180,8 +180,8 @@ def parse_mapping(text: str, flag: str) -> dict:
     return value
 
 
-def video_flags(parser: argparse.ArgumentParser, episodes_flag: str) -> None:
-    """--video PATH and how it is rendered: `episodes_flag` names the flag of its episodes."""
+def video_flags(parser: argparse.ArgumentParser, episodes_flag: str, episodes_help: str) -> None:
+    """--video PATH and how it is rendered; `episodes_flag`: the flag of how many episodes."""
     parser.add_argument(
         "--video",
         metavar="PATH",
@@ -189,7 +189,7 @@ def video_flags(parser: argparse.ArgumentParser, episodes_flag: str) -> None:
         "frame (needs EGL or OSMesa: docs/video.md)",
     )
     parser.add_argument(
-        episodes_flag, type=positive_int, default=1, help="episodes to replay or render"
+        episodes_flag, type=positive_int, default=1, metavar="N", help=episodes_help
     )
     parser.add_argument(
         "--frame-every",

@@ -447,7 +447,7 @@ def add_evaluate(commands) -> None:
         help="fixed: the held-out evaluation goals every run of the task plays (the run's "
         "final success); train: the first goals of the run's training env, its own seed",
     )
-    video_flags(evaluation, "--video-episodes")
+    video_flags(evaluation, "--video-episodes", "episodes to render, on the first goals")
     json_flag(evaluation)
     evaluation.set_defaults(handler=cmd_evaluate)
 
