@@ -23,7 +23,7 @@ LAYERS = [
     ["plan"],  # a suite's runs
     ["report"],  # results -> leaderboard, comparisons, plots
     ["runner"],  # runs -> results, in rounds of seeds
-    ["studies"],  # Optuna studies over the runner
+    ["studies", "teleop"],  # Optuna studies over the runner; a person through the browser
     ["cli"],
 ]
 LAYER = {name: level for level, names in enumerate(LAYERS) for name in names}

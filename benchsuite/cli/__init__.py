@@ -12,7 +12,7 @@ import os
 import signal
 import traceback
 
-from benchsuite.cli import catalog, datasets, humans, reports, runs, studies
+from benchsuite.cli import catalog, datasets, humans, reports, runs, studies, teleop
 from benchsuite.cli.flags import HelpFormatter
 from benchsuite.cli.render import errors
 from benchsuite.errors import BadInput
@@ -53,6 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
         humans.add_human,
         datasets.add_collect,
         datasets.add_dataset,
+        teleop.add_teleop,
         catalog.add_experts,
         runs.add_perf,
     ):

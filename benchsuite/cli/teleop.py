@@ -1,0 +1,141 @@
+"""`teleop`: a real person in the loop, through the browser (benchsuite.teleop)."""
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+
+from benchsuite.cli.flags import (
+    command,
+    horizon_flag,
+    parse_mapping,
+    positive_float,
+    positive_int,
+    results_flag,
+    seed_flag,
+)
+from benchsuite.cli.render import console
+from benchsuite.registry import TASKS
+
+
+def add_teleop(commands) -> None:
+    parser = command(
+        commands,
+        "teleop",
+        "a person in the loop through the browser: the agent acts, the person takes over by "
+        "holding a key and steers; a run folder and a dataset of their interventions "
+        "(docs/teleop.md)",
+    )
+    parser.add_argument("--task", required=True, help="a Meta-World task, e.g. reach-v3")
+    parser.add_argument(
+        "--algorithm",
+        default="{algo: hg_dagger}",
+        help="the learner's config as a YAML mapping; it learns between steps, as in training",
+    )
+    parser.add_argument("--human-name", default="person", help="who the person is (recorded)")
+    parser.add_argument(
+        "--device", choices=("keyboard", "gamepad"), default="keyboard", help="what they steer with"
+    )
+    parser.add_argument("--rate", type=positive_float, default=10.0, help="env steps per second")
+    parser.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="the address to serve on; another than 127.0.0.1 requires the printed URL's token",
+    )
+    parser.add_argument("--port", type=int, default=8765, help="the port (0: any free one)")
+    parser.add_argument("--env-steps", type=positive_int, default=1000, help="env steps in all")
+    parser.add_argument(
+        "--eval-episodes",
+        type=positive_int,
+        default=5,
+        help="fixed goals the agent plays alone at the start and the end",
+    )
+    parser.add_argument(
+        "--human-steps", type=positive_int, help="cap on the person's steps (default: none)"
+    )
+    horizon_flag(parser)
+    seed_flag(parser)
+    results_flag(parser, "the results folder (run in DIR/teleop, dataset in DIR/datasets)")
+    parser.add_argument(
+        "--name",
+        help="the dataset's NAME-vN (default: teleop-PERSON-vN, the first free N)",
+    )
+    parser.set_defaults(handler=cmd_teleop)
+
+
+def cmd_teleop(args: argparse.Namespace) -> int:
+    from benchsuite.algorithms import validate_algorithm
+    from benchsuite.budget import Budget
+    from benchsuite.datasets.store import dataset_dir, dataset_id, datasets_root
+    from benchsuite.errors import BadInput
+    from benchsuite.located import validate
+    from benchsuite.teleop.bridge import Bridge
+    from benchsuite.teleop.loop import check, teleop
+    from benchsuite.teleop.person import RemotePersonConfig
+    from benchsuite.teleop.server import PageServer
+
+    task = TASKS.get(args.task)
+    algorithm = validate_algorithm(parse_mapping(args.algorithm, "--algorithm"), "--algorithm")
+    person = validate(
+        RemotePersonConfig,
+        {
+            "name": args.human_name,
+            "device": args.device,
+            "rate_hz": args.rate,
+            "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        },
+        "--human-name/--device/--rate",
+    )
+    budget = Budget(
+        env_steps=args.env_steps,
+        eval_every=args.env_steps,
+        eval_episodes=args.eval_episodes,
+        human_steps=args.human_steps,
+        horizon=args.horizon,
+    )
+    results = Path(args.results)
+    datasets = datasets_root(results)
+    name = args.name
+    if name is None:
+        version = 0
+        while dataset_dir(
+            dataset_id(task.name, f"teleop-{person.name}-v{version}"), datasets
+        ).exists():
+            version += 1
+        name = f"teleop-{person.name}-v{version}"
+    check(task, algorithm, name, datasets)
+    if not -1 <= args.port <= 65535 or args.port < 0:
+        raise BadInput(f"--port: a port in 0..65535, got {args.port}")
+    logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(message)s")
+    env = task.make_env(args.seed, args.horizon)
+    bridge = Bridge(env.action_space.shape[0])
+    env.close()
+    server = PageServer(bridge, args.host, args.port)
+    try:
+        address = server.start()
+    except OSError as error:
+        raise BadInput(f"cannot serve on {args.host}:{args.port}: {error.strerror}") from None
+    if address.token:
+        console.print(
+            f"serving on {args.host}, not only this machine: the URL carries the session's "
+            "token, and requests without it are refused",
+            highlight=False,
+        )
+    console.print(f"open {address.url} (the run starts when the page is open)", highlight=False)
+    sys.stdout.flush()
+    try:
+        outcome = teleop(
+            task, algorithm, person, budget, args.seed, bridge, results, datasets, name, sys.argv
+        )
+    finally:
+        server.stop()
+    console.print(f"run {outcome.summary.run_id}: {outcome.run_dir}", highlight=False)
+    if outcome.dataset:
+        console.print(
+            f"dataset {outcome.dataset} ({outcome.episodes} episodes) in {datasets}",
+            highlight=False,
+        )
+    else:
+        console.print("no episode finished: no dataset written", highlight=False)
+    return 0

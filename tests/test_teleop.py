@@ -1,0 +1,266 @@
+"""benchsuite teleop in a real browser: headless Chromium (Debian's, driven by Selenium and
+Debian's chromedriver) opens the page, holds the takeover key while steering, reloads the
+page, presses pause and resume and sends malformed messages; the run's record must hold what
+was pressed, and `human judge` and `human fit` read its dataset. The browser test skips when
+Chromium is not installed (CI installs it: .ci/run). BENCHSUITE_SCREENSHOT=1 saves the page,
+in the person's control, to docs/teleop.png."""
+
+import json
+import logging
+import os
+import shutil
+import threading
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import run_cli
+
+from benchsuite.algorithms import validate_algorithm
+from benchsuite.budget import Budget
+from benchsuite.datasets.judge import fit, judge
+from benchsuite.datasets.store import read_dataset
+from benchsuite.files import read_curve
+from benchsuite.records import read_summary
+from benchsuite.registry import TASKS
+from benchsuite.teleop.bridge import Bridge
+from benchsuite.teleop.messages import Command, Control, RejectedMessage, parse
+from benchsuite.teleop.person import RemotePerson, RemotePersonConfig
+from benchsuite.teleop.server import PageServer
+
+CHROMIUM, DRIVER = shutil.which("chromium"), shutil.which("chromedriver")
+RATE = 50.0
+HOLD_S = 1.0
+PRESSED = [1.0, 0.0, 0.0, -1.0]  # D held (+x), gripper open
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "not json",
+        "[1, 2]",
+        '{"type": "command", "takeover": 1, "action": [0, 0, 0, 0]}',
+        '{"type": "command", "takeover": true, "action": [NaN, 0, 0, 0]}',
+        '{"type": "command", "takeover": true, "action": [Infinity, 0, 0, 0]}',
+        '{"type": "command", "takeover": true, "action": [2, 0, 0, 0]}',
+        '{"type": "command", "takeover": true, "action": [0, 0, 0]}',
+        '{"type": "command", "takeover": true, "action": ["0", 0, 0, 0]}',
+        '{"type": "command", "takeover": true, "action": [true, 0, 0, 0]}',
+        '{"type": "command", "takeover": true, "action": [0, 0, 0, 0], "x": 1}',
+        '{"type": "launch"}',
+        '{"type": "pause", "now": true}',
+        '{"type": "command", "takeover": true, "action": [' + "0," * 5000 + "0]}",
+    ],
+)
+def test_malformed_messages_are_rejected(text):
+    with pytest.raises(RejectedMessage):
+        parse(text, 4)
+
+
+def test_the_page_messages_parse():
+    assert parse('{"type": "command", "takeover": true, "action": [1, 0, -0.5, 1]}', 4) == (
+        Command(True, (1.0, 0.0, -0.5, 1.0))
+    )
+    assert parse('{"type": "pause"}', 4) == Control("pause")
+
+
+def test_another_host_needs_the_token():
+    server = PageServer(Bridge(4), host="0.0.0.0", port=0)
+    address = server.start()
+    try:
+        assert address.token and f"token={address.token}" in address.url
+        base = f"http://127.0.0.1:{address.port}/"
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(base, timeout=5)
+        assert refused.value.code == 403
+        with pytest.raises(urllib.error.HTTPError):
+            urllib.request.urlopen(base + "?token=wrong", timeout=5)
+        page = urllib.request.urlopen(base + f"?token={address.token}", timeout=5).read()
+        assert b"teleop.js" in page
+    finally:
+        server.stop()
+
+
+def test_loopback_needs_no_token():
+    server = PageServer(Bridge(4), port=0)
+    address = server.start()
+    try:
+        assert address.token is None and address.url.startswith("http://127.0.0.1:")
+        script = urllib.request.urlopen(address.url + "teleop.js", timeout=5).read()
+        page = urllib.request.urlopen(address.url, timeout=5).read()
+        assert b"WebSocket" in script
+        for text in (script, page):  # nothing fetched from elsewhere
+            assert b"http://" not in text and b"https://" not in text and b"//cdn" not in text
+    finally:
+        server.stop()
+
+
+@pytest.mark.parametrize(
+    "args, mentions",
+    [
+        (["--task", "reach-v3", "--algorithm", "{algo: td3}"], "uses no human"),
+        (["--task", "reach-v3", "--human-name", "a b"], "--human-name"),
+        (["--task", "reach-v3", "--name", "bad"], "-vN"),
+    ],
+)
+def test_bad_input_exits_2(args, mentions, tmp_path):
+    done = run_cli("teleop", *args, "--results", str(tmp_path))
+    assert done.returncode == 2, done.stderr
+    assert mentions in done.stderr + done.stdout
+
+
+# --- the browser ----------------------------------------------------------------------------
+
+
+def _browser():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=820,720"):
+        options.add_argument(flag)
+    return webdriver.Chrome(service=Service(DRIVER), options=options)
+
+
+def _until(condition, timeout=20.0, what="the condition"):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.mark.skipif(
+    not (CHROMIUM and DRIVER),
+    reason="no chromium and chromedriver (apt-get install chromium chromium-driver)",
+)
+def test_a_person_in_the_browser(tmp_path, caplog):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    from benchsuite.teleop.loop import teleop
+
+    task = TASKS.get("reach-v3")
+    algorithm = validate_algorithm(
+        {"algo": "hg_dagger", "hidden": [32, 32], "refit_every": 50, "updates_per_fit": 20}
+    )
+    person = RemotePersonConfig(name="browser-script", device="keyboard", rate_hz=RATE)
+    budget = Budget(env_steps=300, eval_every=300, eval_episodes=1, horizon=60)
+    bridge = Bridge(4)
+    server = PageServer(bridge, port=0)
+    address = server.start()
+    results, datasets = tmp_path / "results", tmp_path / "datasets"
+    outcome: dict = {}
+
+    def run():
+        try:
+            outcome["done"] = teleop(
+                task, algorithm, person, budget, 0, bridge, results, datasets, "browser-v0", []
+            )
+        except BaseException as error:
+            outcome["error"] = error
+
+    loop = threading.Thread(target=run, daemon=True)
+    caplog.set_level(logging.WARNING, logger="benchsuite.teleop")
+    driver = _browser()
+    started = time.monotonic()
+    try:
+        loop.start()
+        time.sleep(0.5)
+        assert bridge.state()[1].get("env_steps", 0) == 0  # no page yet: the run waits
+        driver.get(address.url)
+        steps = lambda: bridge.state()[1].get("env_steps", 0)  # noqa: E731
+        _until(lambda: steps() >= 20, what="the agent's first steps")
+        assert driver.find_element(By.ID, "who").text == "agent in control"
+
+        # Hold Space and D for HOLD_S seconds: the person in control, steering +x.
+        ActionChains(driver).key_down(Keys.SPACE).key_down("d").perform()
+        _until(lambda: bridge.state()[1].get("takeover"), what="the takeover")
+        held_from = steps()
+        time.sleep(HOLD_S / 2)
+        assert driver.find_element(By.ID, "who").text == "you are in control"
+        if os.environ.get("BENCHSUITE_SCREENSHOT") == "1":
+            driver.save_screenshot(str(Path(__file__).parents[1] / "docs" / "teleop.png"))
+        time.sleep(HOLD_S / 2)
+        ActionChains(driver).key_up("d").key_up(Keys.SPACE).perform()
+        _until(lambda: not bridge.state()[1].get("takeover"), what="the release")
+        held_steps = steps() - held_from
+
+        # A closed tab pauses the run, reopening the URL resumes it.
+        driver.get("about:blank")
+        _until(lambda: bridge.state()[1]["pages"] == 0, what="the page to go")
+        time.sleep(0.1)
+        paused_at = steps()
+        time.sleep(0.4)
+        assert steps() == paused_at
+        driver.get(address.url)
+        _until(lambda: steps() > paused_at + 5, what="the run to resume")
+
+        # The pause and resume buttons.
+        driver.find_element(By.ID, "pause").click()
+        _until(lambda: bridge.state()[1]["paused"], what="the pause")
+        time.sleep(0.1)
+        paused_at = steps()
+        time.sleep(0.3)
+        assert steps() == paused_at
+        assert driver.find_element(By.ID, "who").text == "paused"
+        driver.find_element(By.ID, "resume").click()
+        _until(lambda: steps() > paused_at + 5, what="the run to resume")
+
+        # Malformed messages from the page are logged and counted; the run goes on.
+        driver.execute_script(
+            "teleop.ws.send('not json');"
+            'teleop.ws.send(\'{"type": "command", "takeover": true,'
+            ' "action": [NaN,0,0,0]}\');'
+            "teleop.ws.send(JSON.stringify({type: 'command', takeover: 'yes', action: [0,0,0,0]}));"
+            "teleop.ws.send('x'.repeat(100000));"
+        )
+        _until(lambda: bridge.rejected >= 4, what="the rejections")
+        _until(lambda: driver.find_element(By.ID, "rejected").text not in ("0", ""), 5)
+        loop.join(60)
+        assert not loop.is_alive(), "the run did not end"
+    finally:
+        driver.quit()
+        bridge.close()
+        server.stop()
+    browser_s = time.monotonic() - started
+    assert "error" not in outcome, outcome.get("error")
+    assert sum("rejected a message" in r.getMessage() for r in caplog.records) >= 4
+    done = outcome["done"]
+
+    # An ordinary run folder.
+    summary = read_summary(done.run_dir)
+    assert summary is not None and summary.status == "done" and summary.env_steps == 300
+    assert len(read_curve(done.run_dir)["env_steps"]) == 2
+    assert (done.run_dir / "model.pt").is_file()
+
+    # The dataset holds what was pressed.
+    recording = read_dataset("reach-v3/browser-v0", datasets)
+    assert recording.metadata["person"]["name"] == "browser-script"
+    assert recording.metadata["person"]["device"] == "keyboard"
+    takeover, actions = recording["takeover"], recording["actions"]
+    proposals, observations = recording["novice_action"], recording["obs"]
+    starts = recording["takeover_start"]
+    assert 1 <= starts.sum() <= 2  # one hold (two where an episode ended within it)
+    assert abs(takeover.sum() - held_steps) <= 3, (takeover.sum(), held_steps)
+    assert abs(takeover.sum() - HOLD_S * RATE) <= 0.5 * HOLD_S * RATE
+    np.testing.assert_array_equal(actions[takeover], np.tile(PRESSED, (takeover.sum(), 1)))
+    np.testing.assert_array_equal(actions[~takeover], proposals[~takeover])
+    judge_rule = RemotePerson(person, task, 0, bridge)
+    agent_violation, violation = recording["agent_violation"], recording["violation"]
+    for t in range(len(actions)):
+        assert agent_violation[t] == judge_rule.violates(observations[t], proposals[t])
+        assert violation[t] == judge_rule.violates(observations[t], actions[t])
+
+    figures = judge(recording, task)
+    assert figures["human_steps"] == takeover.sum()
+    fitted = fit(recording, task)
+    assert fitted.rule == "direction"
+    print(f"browser part {browser_s:.1f} s; figures {json.dumps(figures)[:300]}")
