@@ -24,6 +24,7 @@ from benchsuite.budget import Budget
 from benchsuite.datasets.judge import fit, judge
 from benchsuite.datasets.store import read_dataset
 from benchsuite.files import read_curve
+from benchsuite.humans import make_human
 from benchsuite.records import read_summary
 from benchsuite.registry import TASKS
 from benchsuite.teleop.bridge import Bridge
@@ -121,7 +122,7 @@ def _browser():
 
     options = webdriver.ChromeOptions()
     options.binary_location = CHROMIUM
-    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=820,720"):
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1000,860"):
         options.add_argument(flag)
     return webdriver.Chrome(service=Service(DRIVER), options=options)
 
@@ -140,7 +141,7 @@ def _until(condition, timeout=20.0, what="the condition"):
     not (CHROMIUM and DRIVER),
     reason="no chromium and chromedriver (apt-get install chromium chromium-driver)",
 )
-def test_a_person_in_the_browser(tmp_path, caplog):
+def test_a_person_in_the_browser(tmp_path, caplog, monkeypatch):
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
@@ -263,4 +264,41 @@ def test_a_person_in_the_browser(tmp_path, caplog):
     assert figures["human_steps"] == takeover.sum()
     fitted = fit(recording, task)
     assert fitted.rule == "direction"
+    monkeypatch.setenv("BENCHSUITE_DATASETS", str(datasets))  # a suite's recorded human reads it
+    recorded = make_human({"model": "dataset", "dataset": "browser-v0"}, task, 0)
+    assert recorded.recording.human_steps == takeover.sum()
     print(f"browser part {browser_s:.1f} s; figures {json.dumps(figures)[:300]}")
+
+
+def test_ctrl_c_keeps_the_finished_episodes(tmp_path, monkeypatch):
+    """Interrupted at step 130 of 300 (episodes of 40 steps): the run is marked failed, the
+    three finished episodes are a readable dataset, the one in flight is dropped."""
+    from benchsuite.teleop import loop
+
+    step = loop.TeleopSession.step
+
+    def interrupted(self, action):
+        if self.env_steps == 130:
+            raise KeyboardInterrupt
+        return step(self, action)
+
+    monkeypatch.setattr(loop.TeleopSession, "step", interrupted)
+    task = TASKS.get("reach-v3")
+    bridge = Bridge(4)
+    bridge.page_opened()  # a page that never steps in
+    person = RemotePersonConfig(name="nobody", rate_hz=100.0)
+    budget = Budget(
+        env_steps=300, eval_every=300, eval_episodes=1, horizon=40, end_on_success=False
+    )
+    algorithm = validate_algorithm({"algo": "hg_dagger", "hidden": [16]})
+    with pytest.raises(KeyboardInterrupt):
+        loop.teleop(
+            task, algorithm, person, budget, 0, bridge, tmp_path, tmp_path / "d", "cut-v0", []
+        )
+    (run_dir,) = (tmp_path / "teleop").iterdir()
+    summary = read_summary(run_dir)
+    assert summary is not None and summary.status == "failed" and summary.error == "interrupted"
+    recording = read_dataset("reach-v3/cut-v0", tmp_path / "d")
+    assert len(recording) == 120 and recording["episode_end"].sum() == 3
+    assert recording.metadata["interrupted"] == "interrupted"
+    assert not (tmp_path / "d" / ".staging").exists()

@@ -29,7 +29,11 @@ from benchsuite.teleop.bridge import Bridge
 from benchsuite.teleop.messages import MAX_BYTES, Command, RejectedMessage, parse
 
 STATIC = Path(__file__).parent / "static"
-FILES = {"/": ("index.html", "text/html"), "/teleop.js": ("teleop.js", "text/javascript")}
+FILES = {
+    "/": ("index.html", "text/html"),
+    "/teleop.js": ("teleop.js", "text/javascript"),
+    "/teleop.css": ("teleop.css", "text/css"),
+}
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 SEND_EVERY_S = 0.02  # how often a page's socket looks for a new state
 HEADERS = {

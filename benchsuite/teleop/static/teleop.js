@@ -85,7 +85,7 @@
     const hand = o.slice(0, 3), obj = o.slice(4, 7), goal = o.slice(n - 3);
     point(goal, "#16a34a", 7, "goal");
     point(obj, "#9333ea", 6, "object");
-    point(hand, s.takeover ? "#d97706" : "#2563eb", 8, "hand (gripper " + o[3].toFixed(2) + ")");
+    point(hand, s.takeover ? "#d97706" : "#2563eb", 8, "hand");
     const arrow = (act, color) => {
       if (!act) return;
       const x0 = px(hand[a], BOX[AX[a]]), y0 = py(hand[b], BOX[AX[b]]);
