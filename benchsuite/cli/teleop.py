@@ -15,7 +15,7 @@ from benchsuite.cli.flags import (
     results_flag,
     seed_flag,
 )
-from benchsuite.cli.render import console
+from benchsuite.cli.render import console, errors
 from benchsuite.registry import TASKS
 
 
@@ -128,6 +128,13 @@ def cmd_teleop(args: argparse.Namespace) -> int:
         outcome = teleop(
             task, algorithm, person, budget, args.seed, bridge, results, datasets, name, sys.argv
         )
+    except KeyboardInterrupt:
+        errors.print(
+            f"interrupted: the run is marked failed in {results / 'teleop'}; the finished "
+            f"episodes, if any, are the dataset {dataset_id(task.name, name)} in {datasets}",
+            highlight=False,
+        )
+        return 130
     finally:
         server.stop()
     console.print(f"run {outcome.summary.run_id}: {outcome.run_dir}", highlight=False)
