@@ -5,6 +5,7 @@ was pressed, and `human judge` and `human fit` read its dataset. The browser tes
 Chromium is not installed (CI installs it: .ci/run). BENCHSUITE_SCREENSHOT=1 saves the page,
 in the person's control, to docs/teleop.png."""
 
+import importlib.util
 import json
 import logging
 import os
@@ -33,6 +34,7 @@ from benchsuite.teleop.person import RemotePerson, RemotePersonConfig
 from benchsuite.teleop.server import PageServer
 
 CHROMIUM, DRIVER = shutil.which("chromium"), shutil.which("chromedriver")
+SELENIUM = importlib.util.find_spec("selenium") is not None
 RATE = 50.0
 HOLD_S = 1.0
 PRESSED = [1.0, 0.0, 0.0, -1.0]  # D held (+x), gripper open
@@ -138,8 +140,9 @@ def _until(condition, timeout=20.0, what="the condition"):
 
 
 @pytest.mark.skipif(
-    not (CHROMIUM and DRIVER),
-    reason="no chromium and chromedriver (apt-get install chromium chromium-driver)",
+    not (CHROMIUM and DRIVER and SELENIUM),
+    reason="no chromium, chromedriver or selenium (apt-get install chromium chromium-driver; "
+    "pip install -e '.[test]')",
 )
 def test_a_person_in_the_browser(tmp_path, caplog, monkeypatch):
     from selenium.webdriver.common.action_chains import ActionChains
@@ -181,8 +184,9 @@ def test_a_person_in_the_browser(tmp_path, caplog, monkeypatch):
         _until(lambda: steps() >= 20, what="the agent's first steps")
         assert driver.find_element(By.ID, "who").text == "agent in control"
 
-        # Hold Space and D for HOLD_S seconds: the person in control, steering +x.
-        ActionChains(driver).key_down(Keys.SPACE).key_down("d").perform()
+        # Hold Space and D for HOLD_S seconds: the person in control, steering +x (D goes down
+        # first and up last, so that every step in control has it held).
+        ActionChains(driver).key_down("d").key_down(Keys.SPACE).perform()
         _until(lambda: bridge.state()[1].get("takeover"), what="the takeover")
         held_from = steps()
         time.sleep(HOLD_S / 2)
@@ -190,14 +194,14 @@ def test_a_person_in_the_browser(tmp_path, caplog, monkeypatch):
         if os.environ.get("BENCHSUITE_SCREENSHOT") == "1":
             driver.save_screenshot(str(Path(__file__).parents[1] / "docs" / "teleop.png"))
         time.sleep(HOLD_S / 2)
-        ActionChains(driver).key_up("d").key_up(Keys.SPACE).perform()
+        ActionChains(driver).key_up(Keys.SPACE).key_up("d").perform()
         _until(lambda: not bridge.state()[1].get("takeover"), what="the release")
         held_steps = steps() - held_from
 
         # A closed tab pauses the run, reopening the URL resumes it.
         driver.get("about:blank")
         _until(lambda: bridge.state()[1]["pages"] == 0, what="the page to go")
-        time.sleep(0.1)
+        time.sleep(0.3)  # a step under way (a refit) ends
         paused_at = steps()
         time.sleep(0.4)
         assert steps() == paused_at
@@ -207,7 +211,7 @@ def test_a_person_in_the_browser(tmp_path, caplog, monkeypatch):
         # The pause and resume buttons.
         driver.find_element(By.ID, "pause").click()
         _until(lambda: bridge.state()[1]["paused"], what="the pause")
-        time.sleep(0.1)
+        time.sleep(0.3)  # a step under way (a refit) ends
         paused_at = steps()
         time.sleep(0.3)
         assert steps() == paused_at
