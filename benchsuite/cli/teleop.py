@@ -35,7 +35,10 @@ def add_teleop(commands) -> None:
     )
     parser.add_argument("--human-name", default="person", help="who the person is (recorded)")
     parser.add_argument(
-        "--device", choices=("keyboard", "gamepad"), default="keyboard", help="what they steer with"
+        "--input",
+        choices=("keyboard", "gamepad"),
+        default="keyboard",
+        help="what the person steers with (recorded as the person's device)",
     )
     parser.add_argument("--rate", type=positive_float, default=10.0, help="env steps per second")
     parser.add_argument(
@@ -81,11 +84,11 @@ def cmd_teleop(args: argparse.Namespace) -> int:
         RemotePersonConfig,
         {
             "name": args.human_name,
-            "device": args.device,
+            "device": args.input,
             "rate_hz": args.rate,
             "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         },
-        "--human-name/--device/--rate",
+        "--human-name/--input/--rate",
     )
     budget = Budget(
         env_steps=args.env_steps,

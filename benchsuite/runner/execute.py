@@ -131,7 +131,7 @@ def execute_run(
         if options.tensorboard:
             write_events(run_dir, result.curve, result.train_log)
         model.save(run_dir / "model")
-        summary = _run_summary(spec, result)
+        summary = run_summary(spec, result)
     except RunInterrupted:
         claim.release()
         raise
@@ -158,7 +158,7 @@ def _reporter(queue, run_id: str) -> Callable | None:
     return lambda env_steps, success: queue.put((run_id, env_steps, success))
 
 
-def _run_summary(spec: dict, result) -> RunSummary:
+def run_summary(spec: dict, result) -> RunSummary:
     """A finished run's summary: its final figures from the curve and the result (a run's
     compliance figures where the summary has them)."""
     compliance = result.compliance or {}

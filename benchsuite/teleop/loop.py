@@ -31,7 +31,7 @@ from benchsuite.files import write_csv, write_json, write_yaml
 from benchsuite.plan import RunSpec
 from benchsuite.provenance import package_versions, repro
 from benchsuite.records import RunSummary, write_curve, write_summary
-from benchsuite.runner.execute import _run_summary
+from benchsuite.runner.execute import run_summary
 from benchsuite.tasks import Task, env_spec
 from benchsuite.teleop.bridge import Bridge
 from benchsuite.teleop.person import RemotePerson, RemotePersonConfig
@@ -225,7 +225,7 @@ def teleop(
     if result.train_log:
         write_csv(run_dir / "train.csv", result.train_log)
     algorithm.save(run_dir / "model")
-    summary = _run_summary(spec, result)
+    summary = run_summary(spec, result)
     identifier = None
     recorded = result.recorded or []
     if recorded:
