@@ -1,9 +1,11 @@
 """benchsuite teleop in a real browser: headless Chromium (Debian's, driven by Selenium and
 Debian's chromedriver) opens the page, holds the takeover key while steering, reloads the
 page, presses pause and resume and sends malformed messages; the run's record must hold what
-was pressed, and `human judge` and `human fit` read its dataset. The browser test skips when
-Chromium is not installed (CI installs it: .ci/run). BENCHSUITE_SCREENSHOT=1 saves the page,
-in the person's control, to docs/teleop.png."""
+was pressed, and `human judge` and `human fit` read its dataset. With --camera the page shows
+rendered frames and the steps keep their rate. The browser tests skip when Chromium is not
+installed (CI installs it: .ci/run), the camera's when nothing renders (CI renders).
+BENCHSUITE_SCREENSHOT=1 saves the page with the camera, in the person's control, to
+docs/teleop.png."""
 
 import importlib.util
 import json
@@ -18,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import flat, run_cli
 
 from benchsuite.algorithms import validate_algorithm
 from benchsuite.budget import Budget
@@ -29,15 +31,30 @@ from benchsuite.humans import make_human
 from benchsuite.records import read_summary
 from benchsuite.registry import TASKS
 from benchsuite.teleop.bridge import Bridge
+from benchsuite.teleop.camera import Snapshot, simulator
 from benchsuite.teleop.messages import Command, Control, RejectedMessage, parse
 from benchsuite.teleop.person import RemotePerson, RemotePersonConfig
 from benchsuite.teleop.server import PageServer
+from benchsuite.video import find_backend
 
 CHROMIUM, DRIVER = shutil.which("chromium"), shutil.which("chromedriver")
 SELENIUM = importlib.util.find_spec("selenium") is not None
 RATE = 50.0
 HOLD_S = 1.0
 PRESSED = [1.0, 0.0, 0.0, -1.0]  # D held (+x), gripper open
+CAMERA_RATE = 20.0
+needs_browser = pytest.mark.skipif(
+    not (CHROMIUM and DRIVER and SELENIUM),
+    reason="no chromium, chromedriver or selenium (apt-get install chromium chromium-driver; "
+    "pip install -e '.[test]')",
+)
+needs_rendering = pytest.mark.skipif(
+    os.environ.get("MUJOCO_GL") is None
+    and not os.environ.get("BENCHSUITE_REQUIRE_RENDERING")  # CI (.ci/run) fails instead
+    and find_backend() is None,
+    reason="no offscreen rendering backend here: install EGL (libegl1 libgl1-mesa-dri) or "
+    "OSMesa (libosmesa6), as .ci/run does",
+)
 
 
 @pytest.mark.parametrize(
@@ -124,7 +141,7 @@ def _browser():
 
     options = webdriver.ChromeOptions()
     options.binary_location = CHROMIUM
-    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1000,860"):
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1100,860"):
         options.add_argument(flag)
     return webdriver.Chrome(service=Service(DRIVER), options=options)
 
@@ -139,11 +156,7 @@ def _until(condition, timeout=20.0, what="the condition"):
     raise AssertionError(f"timed out waiting for {what}")
 
 
-@pytest.mark.skipif(
-    not (CHROMIUM and DRIVER and SELENIUM),
-    reason="no chromium, chromedriver or selenium (apt-get install chromium chromium-driver; "
-    "pip install -e '.[test]')",
-)
+@needs_browser
 def test_a_person_in_the_browser(tmp_path, caplog, monkeypatch):
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.by import By
@@ -191,8 +204,6 @@ def test_a_person_in_the_browser(tmp_path, caplog, monkeypatch):
         held_from = steps()
         time.sleep(HOLD_S / 2)
         assert driver.find_element(By.ID, "who").text == "you are in control"
-        if os.environ.get("BENCHSUITE_SCREENSHOT") == "1":
-            driver.save_screenshot(str(Path(__file__).parents[1] / "docs" / "teleop.png"))
         time.sleep(HOLD_S / 2)
         ActionChains(driver).key_up(Keys.SPACE).key_up("d").perform()
         _until(lambda: not bridge.state()[1].get("takeover"), what="the release")
@@ -306,3 +317,104 @@ def test_ctrl_c_keeps_the_finished_episodes(tmp_path, monkeypatch):
     assert len(recording) == 120 and recording["episode_end"].sum() == 3
     assert recording.metadata["interrupted"] == "interrupted"
     assert not (tmp_path / "d" / ".staging").exists()
+
+
+def test_a_snapshot_carries_the_scene_to_another_env():
+    """The hand, the object and the goal of one env, set into another of the same task."""
+    task = TASKS.get("pick-place-v3")
+    source, target = task.make_env(1, 50), task.make_env(2, 50)
+    source.reset(seed=1)
+    target.reset(seed=2)
+    for _ in range(5):
+        source.step(source.action_space.sample())
+    here, there = simulator(source), simulator(target)
+    Snapshot.of(here).apply(there)
+    np.testing.assert_allclose(there.tcp_center, here.tcp_center)
+    np.testing.assert_allclose(there._get_pos_objects(), here._get_pos_objects())
+    goal = here.model.site("goal").id
+    np.testing.assert_allclose(there.model.site_pos[goal], here.model.site_pos[goal])
+    source.close()
+    target.close()
+
+
+def test_the_camera_without_a_backend_is_bad_input_naming_the_packages(tmp_path, monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    monkeypatch.setenv("__EGL_VENDOR_LIBRARY_FILENAMES", "/none")
+    done = run_cli("teleop", "--task", "reach-v3", "--camera", "--results", str(tmp_path))
+    assert done.returncode == 2, done.stderr
+    assert "libosmesa6" in flat(done.stderr) and "libgl1-mesa-dri" in flat(done.stderr)
+    assert "Traceback" not in done.stderr and "open http" not in done.stdout
+    bad = run_cli("teleop", "--task", "reach-v3", "--camera", "--camera-size", "3x2")
+    assert bad.returncode == 2 and "--camera-size" in flat(bad.stderr)
+
+
+@needs_browser
+@needs_rendering
+def test_camera_frames_on_the_page_keep_the_step_rate(tmp_path):
+    """--camera at 160x120 (320x240 for the screenshot): the page shows frames and their
+    rate; the steps hold the rate."""
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    from benchsuite.teleop.loop import teleop
+
+    screenshot = os.environ.get("BENCHSUITE_SCREENSHOT") == "1"
+    size = (320, 240) if screenshot else (160, 120)
+    task = TASKS.get("reach-v3")
+    algorithm = validate_algorithm({"algo": "hg_dagger", "hidden": [16], "refit_every": 1000})
+    person = RemotePersonConfig(name="camera-script", rate_hz=CAMERA_RATE)
+    budget = Budget(env_steps=100, eval_every=100, eval_episodes=1, horizon=40)
+    bridge = Bridge(4)
+    server = PageServer(bridge, port=0)
+    address = server.start()
+    outcome: dict = {}
+
+    def run():
+        try:
+            outcome["done"] = teleop(
+                task,
+                algorithm,
+                person,
+                budget,
+                0,
+                bridge,
+                tmp_path,
+                tmp_path / "d",
+                "camera-v0",
+                [],
+                camera_size=size,
+            )
+        except BaseException as error:
+            outcome["error"] = error
+
+    loop = threading.Thread(target=run, daemon=True)
+    driver = _browser()
+    try:
+        loop.start()
+        driver.get(address.url)
+        steps = lambda: bridge.state()[1].get("env_steps", 0)  # noqa: E731
+        shown = "return document.getElementById('camera').naturalWidth"
+        _until(lambda: driver.execute_script(shown) == size[0], what="a frame on the page")
+        assert driver.find_element(By.ID, "camera").get_attribute("src").startswith("blob:")
+        start, started = steps(), time.perf_counter()
+        _until(lambda: steps() >= 90, what="90 steps")
+        rate = (steps() - start) / (time.perf_counter() - started)
+        _until(lambda: driver.find_element(By.ID, "camera_fps").text not in ("-", ""), 5)
+        fps = float(driver.find_element(By.ID, "camera_fps").text)
+        if screenshot:
+            ActionChains(driver).key_down(Keys.SPACE).perform()
+            _until(lambda: driver.find_element(By.ID, "who").text == "you are in control")
+            driver.save_screenshot(str(Path(__file__).parents[1] / "docs" / "teleop.png"))
+            ActionChains(driver).key_up(Keys.SPACE).perform()
+        loop.join(60)
+        assert not loop.is_alive(), "the run did not end"
+    finally:
+        driver.quit()
+        bridge.close()
+        server.stop()
+    assert "error" not in outcome, outcome.get("error")
+    done = outcome["done"]
+    assert done.frames >= 1 and done.frame_s is not None
+    assert rate >= 0.9 * CAMERA_RATE, rate
+    print(f"steps {rate:.1f}/s at {CAMERA_RATE:g}; camera {fps} frames/s, {done.frame_s:.2f} s")

@@ -57,6 +57,19 @@ def add_teleop(commands) -> None:
     parser.add_argument(
         "--human-steps", type=positive_int, help="cap on the person's steps (default: none)"
     )
+    parser.add_argument(
+        "--camera",
+        action="store_true",
+        help="camera frames of the scene on the page too, rendered offscreen in a thread of "
+        "their own, as fast as the machine renders (the steps keep their rate; needs EGL or "
+        "OSMesa, docs/video.md)",
+    )
+    parser.add_argument(
+        "--camera-size",
+        default="320x240",
+        metavar="WxH",
+        help="the camera frames' size in pixels (even, at least 64x48)",
+    )
     horizon_flag(parser)
     seed_flag(parser)
     results_flag(parser, "the results folder (run in DIR/teleop, dataset in DIR/datasets)")
@@ -108,6 +121,15 @@ def cmd_teleop(args: argparse.Namespace) -> int:
             version += 1
         name = f"teleop-{person.name}-v{version}"
     check(task, algorithm, name, datasets)
+    camera_size = None
+    if args.camera:
+        from benchsuite.video import parse_size, use_backend
+
+        try:
+            camera_size = parse_size(args.camera_size)
+        except BadInput as error:
+            raise BadInput(f"--camera-size: {error}") from None
+        use_backend()
     if not -1 <= args.port <= 65535 or args.port < 0:
         raise BadInput(f"--port: a port in 0..65535, got {args.port}")
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(message)s")
@@ -129,7 +151,17 @@ def cmd_teleop(args: argparse.Namespace) -> int:
     sys.stdout.flush()
     try:
         outcome = teleop(
-            task, algorithm, person, budget, args.seed, bridge, results, datasets, name, sys.argv
+            task,
+            algorithm,
+            person,
+            budget,
+            args.seed,
+            bridge,
+            results,
+            datasets,
+            name,
+            sys.argv,
+            camera_size=camera_size,
         )
     except KeyboardInterrupt:
         errors.print(
@@ -141,6 +173,9 @@ def cmd_teleop(args: argparse.Namespace) -> int:
     finally:
         server.stop()
     console.print(f"run {outcome.summary.run_id}: {outcome.run_dir}", highlight=False)
+    if camera_size is not None:
+        cost = f", {outcome.frame_s:.2f} s each to render" if outcome.frame_s else ""
+        console.print(f"camera: {outcome.frames} frames{cost}", highlight=False)
     if outcome.dataset:
         console.print(
             f"dataset {outcome.dataset} ({outcome.episodes} episodes) in {datasets}",

@@ -22,6 +22,9 @@ class Bridge:
         self._pages = 0
         self._paused = False
         self._closed = False
+        self._frame: bytes | None = None  # the camera's latest JPEG
+        self._frames = 0  # frames set so far
+        self._camera_error: str | None = None
         self.rejected = 0  # messages rejected so far
         self.last_rejection = ""
 
@@ -59,6 +62,23 @@ class Bridge:
         """(version, state): the version grows with every state the loop publishes."""
         with self._lock:
             return self._version, {**self._state, **self._live()}
+
+    def frame(self) -> tuple[int, bytes | None]:
+        """(number, JPEG): the camera's latest frame and how many were set before it."""
+        with self._lock:
+            return self._frames, self._frame
+
+    # --- the camera's side (benchsuite.teleop.camera) ---------------------------------------
+
+    def set_frame(self, jpeg: bytes) -> None:
+        with self._lock:
+            self._frame = jpeg
+            self._frames += 1
+
+    def set_camera_error(self, error: str) -> None:
+        with self._lock:
+            self._camera_error = error
+            self._version += 1
 
     # --- the loop's side --------------------------------------------------------------------
 
@@ -99,4 +119,5 @@ class Bridge:
             "pages": self._pages,
             "rejected": self.rejected,
             "over": self._closed,
+            "camera_error": self._camera_error,
         }

@@ -34,8 +34,10 @@ from benchsuite.records import RunSummary, write_curve, write_summary
 from benchsuite.runner.execute import run_summary
 from benchsuite.tasks import Task, env_spec
 from benchsuite.teleop.bridge import Bridge
+from benchsuite.teleop.camera import Camera, Snapshot, simulator
 from benchsuite.teleop.person import RemotePerson, RemotePersonConfig
 from benchsuite.training import Session
+from benchsuite.video import use_backend
 
 
 class Pacer:
@@ -56,10 +58,12 @@ class Pacer:
 
 
 class TeleopSession(Session):
-    """A Session whose steps keep the person's pace and show on the page."""
+    """A Session whose steps keep the person's pace and show on the page (and, with a
+    camera, in its frames)."""
 
     def __init__(self, *args, bridge: Bridge, rate_hz: float, **kwargs):
         self.bridge = bridge
+        self.camera: Camera | None = None  # set once the session is made
         self.pacer = Pacer(bridge, rate_hz)
         self.takeovers = 0
         self.last: dict = {}
@@ -82,6 +86,8 @@ class TeleopSession(Session):
         return transition
 
     def show(self, phase: str = "running") -> None:
+        if self.camera is not None:
+            self.camera.offer(Snapshot.of(simulator(self.env)))
         steps = self.env_steps
         successes = sum(episode["success"] for episode in self.episodes)
         self.bridge.publish(
@@ -117,6 +123,8 @@ class Outcome:
     summary: RunSummary
     dataset: str | None  # the dataset's id, None when no episode finished
     episodes: int
+    frames: int = 0  # camera frames drawn (`camera_size`)
+    frame_s: float | None = None  # their mean time to render and encode, None without any
 
 
 def run_spec(
@@ -159,9 +167,13 @@ def teleop(
     name: str,
     command: list[str],
     on_step: Callable[[int], None] | None = None,
+    camera_size: tuple[int, int] | None = None,
 ) -> Outcome:
-    """Runs the session with the person on `bridge` and writes its run folder and dataset."""
+    """Runs the session with the person on `bridge` and writes its run folder and dataset;
+    with `camera_size` (width, height) camera frames of the scene go to the page too."""
     check(task, algorithm_config, name, datasets)
+    if camera_size is not None:
+        use_backend()  # MUJOCO_GL set before the camera's first frame, or bad input now
     torch.set_num_threads(1)
     torch.use_deterministic_algorithms(True)
     torch.manual_seed(seed)
@@ -190,6 +202,9 @@ def teleop(
         bridge=bridge,
         rate_hz=person_config.rate_hz,
     )
+    camera = session.camera = Camera(task, camera_size, bridge) if camera_size else None
+    if camera is not None:
+        camera.start()
     try:
         session.show()
         algorithm.learn(session)
@@ -219,6 +234,8 @@ def teleop(
             )
         raise
     finally:
+        if camera is not None:
+            camera.close()
         session.close()
         bridge.close()
     write_curve(run_dir, result.curve)
@@ -234,7 +251,9 @@ def teleop(
             task, name, spec, person_config, budget, recorded, result.compliance, curve, datasets
         )
     write_summary(run_dir, summary)
-    return Outcome(run_dir, summary, identifier, len(recorded))
+    frames = camera.frames if camera is not None else 0
+    frame_s = camera.render_s / frames if camera is not None and frames else None
+    return Outcome(run_dir, summary, identifier, len(recorded), frames, frame_s)
 
 
 def _write_dataset(

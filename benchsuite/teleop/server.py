@@ -35,10 +35,13 @@ FILES = {
     "/teleop.css": ("teleop.css", "text/css"),
 }
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
-SEND_EVERY_S = 0.02  # how often a page's socket looks for a new state
+SEND_EVERY_S = 0.02  # how often a page's socket looks for a new state or camera frame
 HEADERS = {
     "Cache-Control": "no-store",
-    "Content-Security-Policy": "default-src 'self'; connect-src 'self' ws: wss:",
+    # blob: images are the camera's frames (--camera)
+    "Content-Security-Policy": (
+        "default-src 'self'; connect-src 'self' ws: wss:; img-src 'self' blob:"
+    ),
     "X-Content-Type-Options": "nosniff",
 }
 
@@ -161,13 +164,20 @@ class PageServer:
             self.bridge.set_paused(parsed.kind == "pause")
 
     async def _send_states(self, connection: ServerConnection) -> None:
+        """The state as JSON text when it changes, each new camera frame as a binary
+        message (a JPEG)."""
         sent: dict | None = None
+        frames = 0
         try:
             while True:
                 _, state = self.bridge.state()
                 if state != sent:
                     await connection.send(json.dumps(state))
                     sent = state
+                number, frame = self.bridge.frame()
+                if frame is not None and number != frames:
+                    await connection.send(frame)
+                    frames = number
                 await asyncio.sleep(SEND_EVERY_S)
         except ConnectionClosed:
             return

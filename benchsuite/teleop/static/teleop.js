@@ -5,18 +5,37 @@
   const wsUrl = "ws://" + location.host + "/ws" + (token ? "?token=" + encodeURIComponent(token) : "");
   const held = new Set();
   const state = { gripper: -1, gamepadGrip: false, last: null };
-  const teleop = { ws: null, states: 0, state: null };
+  const teleop = { ws: null, states: 0, state: null, frames: 0 };
+  const frameTimes = [];  // when the frames of the last FPS_WINDOW_MS came
   window.teleop = teleop;
 
   function connect() {
     const ws = new WebSocket(wsUrl);
+    ws.binaryType = "blob";
     teleop.ws = ws;
     ws.onmessage = (event) => {
+      if (event.data instanceof Blob) { frame(event.data); return; }
       try { const s = JSON.parse(event.data); teleop.state = s; teleop.states += 1; draw(s); }
       catch (e) { console.error(e); }
     };
     ws.onclose = () => { teleop.ws = null; show("who", "disconnected", "waiting"); setTimeout(connect, 1000); };
   }
+
+  // --camera: each binary message is a JPEG of the scene.
+  const FPS_WINDOW_MS = 2000;
+  function frame(blob) {
+    const img = document.getElementById("camera"), old = img.src;
+    img.src = URL.createObjectURL(blob);
+    if (old) URL.revokeObjectURL(old);
+    document.getElementById("camera_view").hidden = false;
+    teleop.frames += 1;
+    frameTimes.push(performance.now());
+  }
+  setInterval(() => {
+    const since = performance.now() - FPS_WINDOW_MS;
+    while (frameTimes.length && frameTimes[0] < since) frameTimes.shift();
+    if (teleop.frames) show("camera_fps", (frameTimes.length * 1000 / FPS_WINDOW_MS).toFixed(1));
+  }, 500);
 
   function command() {
     const pad = gamepad();
@@ -113,7 +132,7 @@
     show("agent_violation", s.agent_violation ? "off course" : "on course");
     show("gripper", state.gripper > 0 ? "closed" : "open");
     show("rejected", s.rejected);
-    show("phase", s.phase);
+    show("phase", s.camera_error ? s.phase + " (camera stopped: " + s.camera_error + ")" : s.phase);
     if (s.obs && s.obs.length >= 7) { view("top", 0, 1, s); view("side", 0, 2, s); }
   }
   connect();
