@@ -145,9 +145,11 @@ def write_dataset(
                 env=env_spec,
                 eval_env=env_spec,
                 algorithm_name=metadata["algorithm"]["algo"],
-                author="benchsuite simulated human",
+                author=_author(metadata),
                 author_email="none",
-                code_permalink="benchsuite collect",
+                code_permalink="benchsuite teleop"
+                if "person" in metadata
+                else "benchsuite collect",
                 description=metadata["description"],
                 data_format="hdf5",
                 jpeg_encoding=False,
@@ -173,6 +175,16 @@ def write_dataset(
 
 METADATA_KEYS = ("description", "task", "algorithm", "human", "seed", "budget", "compliance")
 """What the benchsuite metadata of a dataset holds at least (and `content_hash` once written)."""
+
+
+def _author(metadata: dict) -> str:
+    """Minari's author: the person of a teleoperated dataset, else the simulated human."""
+    person = metadata.get("person")
+    return (
+        f"{person['name']} (a person, benchsuite teleop)"
+        if person
+        else "benchsuite simulated human"
+    )
 
 
 def check_metadata(identifier: str, metadata, keys: tuple[str, ...] = METADATA_KEYS) -> None:
