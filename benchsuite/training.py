@@ -24,9 +24,10 @@ import torch
 from pydantic import BaseModel
 
 from benchsuite.algorithms import algorithm_class, validate_algorithm
-from benchsuite.algorithms.base import CPU, AlgorithmConfig
+from benchsuite.algorithms.base import CPU, Algorithm, AlgorithmConfig
 from benchsuite.budget import Budget
 from benchsuite.control import SharedControl, Transition
+from benchsuite.errors import BadInput
 from benchsuite.evaluation import (
     evaluate,
     evaluation_env,
@@ -310,21 +311,10 @@ def train(
     suite's, `plan.run_configs` a worker's spec); a mapping (tests, the Python API) is
     validated here. No human config, for an algorithm that uses one: the default simulated
     human."""
-    torch.set_num_threads(1)
-    if device.type == "cuda":  # deterministic cuBLAS needs a fixed workspace (torch < 2.10)
-        os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")
-    torch.use_deterministic_algorithms(True)  # a rerun on one machine gives the same numbers
-    torch.manual_seed(seed)
-    np.random.seed(seed)
     if not isinstance(algorithm_config, AlgorithmConfig):
         algorithm_config = validate_algorithm(algorithm_config)
-    cls = algorithm_class({"algo": algorithm_config.algo})
-    env = task.make_env(seed, budget.horizon)
-    observations, actions = env.observation_space, env.action_space
-    env.close()
-    if not (isinstance(observations, gym.spaces.Box) and isinstance(actions, gym.spaces.Box)):
-        raise TypeError(f"{task.name}: the learners need Box spaces, got {observations}, {actions}")
-    algorithm = cls(algorithm_config, observations, actions, seed, device)
+    algorithm = seeded_algorithm(task, algorithm_config, seed, budget.horizon, device)
+    cls = type(algorithm)
     budget = budget.for_algorithm(cls.uses_human)
     human = _human(human_config, task, seed) if cls.uses_human else None
     if human is not None and human.recording is not None:
@@ -337,6 +327,26 @@ def train(
         return algorithm, session.result(gamma)
     finally:
         session.close()
+
+
+def seeded_algorithm(
+    task: Task, config: AlgorithmConfig, seed: int, horizon: int | None, device: torch.device
+) -> Algorithm:
+    """The run's algorithm, built on the task's spaces after seeding torch and numpy's global
+    generator; one torch thread, deterministic torch (a rerun gives the same numbers)."""
+    torch.set_num_threads(1)
+    if device.type == "cuda":  # deterministic cuBLAS needs a fixed workspace (torch < 2.10)
+        os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")
+    torch.use_deterministic_algorithms(True)
+    torch.manual_seed(seed)
+    np.random.seed(seed)
+    env = task.make_env(seed, horizon)
+    observations, actions = env.observation_space, env.action_space
+    env.close()
+    if not (isinstance(observations, gym.spaces.Box) and isinstance(actions, gym.spaces.Box)):
+        raise BadInput(f"{task.name}: the learners need Box spaces, got {observations}, {actions}")
+    cls = algorithm_class({"algo": config.algo})
+    return cls(config, observations, actions, seed, device)
 
 
 def _human(config: BaseModel | dict | None, task: Task, seed: int) -> Human:

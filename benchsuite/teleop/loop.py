@@ -17,9 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
-import torch
 
 from benchsuite import __version__
 from benchsuite.algorithms import algorithm_class
@@ -36,7 +34,7 @@ from benchsuite.tasks import Task, env_spec
 from benchsuite.teleop.bridge import Bridge
 from benchsuite.teleop.camera import Camera, Snapshot, simulator
 from benchsuite.teleop.person import RemotePerson, RemotePersonConfig
-from benchsuite.training import Session
+from benchsuite.training import Session, seeded_algorithm
 from benchsuite.video import use_backend
 
 
@@ -174,22 +172,12 @@ def teleop(
     check(task, algorithm_config, name, datasets)
     if camera_size is not None:
         use_backend()  # MUJOCO_GL set before the camera's first frame, or bad input now
-    torch.set_num_threads(1)
-    torch.use_deterministic_algorithms(True)
-    torch.manual_seed(seed)
-    np.random.seed(seed)
-    cls = algorithm_class({"algo": algorithm_config.algo})
     budget = budget.for_algorithm(True)
     spec = run_spec(task, algorithm_config, person_config, budget, seed)
     run_dir = results / "teleop" / spec["run_id"]
     write_yaml(run_dir / "spec.yaml", spec)
     write_json(run_dir / "repro.json", repro(command, CPU))
-    env = task.make_env(seed, budget.horizon)
-    observations, actions = env.observation_space, env.action_space
-    env.close()
-    if not (isinstance(observations, gym.spaces.Box) and isinstance(actions, gym.spaces.Box)):
-        raise BadInput(f"{task.name}: teleop needs Box spaces, got {observations}, {actions}")
-    algorithm = cls(algorithm_config, observations, actions, seed, CPU)
+    algorithm = seeded_algorithm(task, algorithm_config, seed, budget.horizon, CPU)
     person = RemotePerson(person_config, task, seed, bridge)
     started = time.time()
     session = TeleopSession(
