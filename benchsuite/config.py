@@ -26,7 +26,7 @@ problem found.
 import difflib
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import (
     AfterValidator,
@@ -52,6 +52,8 @@ from benchsuite.humans import human_class
 from benchsuite.humans.simulated import SimulatedHumanConfig, with_task_rule
 from benchsuite.located import Lines, describe, dotted, locate, problems_of, read_yaml
 from benchsuite.registry import TASKS
+from benchsuite.verdicts.error import look_alphas
+from benchsuite.verdicts.signflip import smallest_p
 
 
 def _known_task(name: str) -> str:
@@ -89,9 +91,8 @@ class SeedRounds(BaseModel):
 
 
 class Comparison(BaseModel):
-    """One comparison the report decides: `algorithm` minus `vs` in IQM of final success. A
-    side that lists several algorithms stands for the best of them (the highest IQM, chosen
-    again in every bootstrap resample)."""
+    """One comparison the report decides: `algorithm` minus `vs` in the task-balanced mean of
+    final success. A side that lists several algorithms stands for the best of them."""
 
     model_config = ConfigDict(extra="forbid")
 
@@ -119,13 +120,25 @@ def _side_label(members: list[str]) -> str:
 
 
 class Decide(BaseModel):
-    """The comparisons a suite is run to decide, and their family-wise error rate."""
+    """The comparisons a suite is run to decide, and how (docs/suites.md, "Verdicts")."""
 
     model_config = ConfigDict(extra="forbid")
 
-    alpha: float = Field(0.05, gt=0.0, lt=1.0, description="family-wise error rate")
+    alpha: float = Field(
+        0.05, gt=0.0, lt=1.0, description="family-wise error rate over comparisons and looks"
+    )
     vs: str | None = Field(None, description="every other algorithm against this one")
     comparisons: list[Comparison] = Field(default_factory=list)
+    delta: float | None = Field(
+        None,
+        gt=0.0,
+        le=1.0,
+        description="the smallest difference in success that matters: within it, equivalent",
+    )
+    power: float = Field(0.8, gt=0.0, lt=1.0, description="the power seeds are planned for")
+    spending: Literal["obrien-fleming", "pocock"] = Field(
+        "obrien-fleming", description="how alpha is spent over rounds of seeds (Lan-DeMets)"
+    )
 
     @model_validator(mode="after")
     def _something(self) -> "Decide":
@@ -329,6 +342,12 @@ def _check_decide(suite: Suite, path: Path, lines: dict) -> list[str]:
             )
             problems.append(locate(path, lines, where, message))
 
+    if suite.seed_rounds is not None and suite.decide.delta is None:
+        message = (
+            "decide.delta: rounds of seeds need the smallest difference that matters, to stop "
+            "at equivalence and to plan their seeds (for example delta: 0.1)"
+        )
+        problems.append(locate(path, lines, ("decide",), message))
     if suite.decide.vs is not None:
         unknown(suite.decide.vs, ("decide", "vs"))
     for index, comparison in enumerate(suite.decide.comparisons):
@@ -340,7 +359,43 @@ def _check_decide(suite: Suite, path: Path, lines: dict) -> list[str]:
         if set(x) & set(y):
             shared = ", ".join(sorted(set(x) & set(y)))
             problems.append(locate(path, lines, where, f"{dotted(where)}: {shared} on both sides"))
-    return problems
+    return problems or _check_decidable(suite, path, lines)
+
+
+def _check_decidable(suite: Suite, path: Path, lines: dict) -> list[str]:
+    """Each comparison can be decided at some look: seeds x tasks pairs whose exact test's
+    smallest p reaches the look's alpha at Holm's first step (a side of several algorithms
+    divides it by the pairs of its members)."""
+    decide = suite.decide
+    assert decide is not None
+    comparisons = suite.comparisons()
+    tested = len(comparisons) * max(1, len(suite.humans))
+    groups = max(len(c.members()[0]) * len(c.members()[1]) for c in comparisons)
+
+    def decidable(counts: list[int]) -> bool:
+        alphas = look_alphas(counts, decide.alpha, decide.spending)
+        return any(
+            groups * smallest_p(count * len(suite.tasks)) <= alpha / tested
+            for count, alpha in zip(counts, alphas, strict=True)
+        )
+
+    rounds = suite.seed_rounds
+    counts = rounds.counts() if rounds else [len(suite.seed_list)]
+    if decidable(counts):
+        return []
+    fewest = next(
+        n for n in range(counts[-1] + 1, 10_000) if decidable([*counts[:-1], n] if rounds else [n])
+    )
+    pairs = counts[-1] * len(suite.tasks)
+    message = (
+        f"seeds: {counts[-1]} seeds x {len(suite.tasks)} task{'s' * (len(suite.tasks) > 1)} "
+        f"give at most {pairs} pairs, where the exact test's smallest p "
+        f"({groups * smallest_p(pairs):.3g}) cannot reach the level of "
+        f"{tested} comparison{'s' * (tested > 1)} (alpha {decide.alpha:g}): no "
+        f"verdict is possible; the fewest seeds that could give one: {fewest}"
+        + (" (as max)" if rounds else "")
+    )
+    return [locate(path, lines, ("seeds",), message)]
 
 
 def run_count(suite: Suite) -> int:

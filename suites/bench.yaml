@@ -22,6 +22,7 @@ algorithms:
   bc: {algo: bc, demo_steps: 2000}
   hg_dagger: {algo: hg_dagger, initial_demo_steps: 500}
 decide:
+  delta: 0.1  # the smallest difference in success that matters
   comparisons:
     - {algorithm: pvp_2to1, vs: pvp}
     - name: best PVP vs best imitation

@@ -18,6 +18,7 @@ algorithms:
   sirius: {algo: sirius, initial_demo_steps: 500, updates_per_new_row: 0.5}
   sirius_full_refits: {algo: sirius, initial_demo_steps: 500, updates_per_new_row: null}
 decide:
+  delta: 0.1  # the smallest difference in success that matters
   comparisons:
     - {algorithm: hg_dagger, vs: hg_dagger_full_refits}
     - {algorithm: sirius, vs: sirius_full_refits}

@@ -9,7 +9,7 @@ description: >-
 extends: base/meta-world.yaml
 seeds: 5
 tasks: [reach-v3, button-press-topdown-v3, pick-place-v3]
-decide: {vs: pvp}  # every ratio against 1:1
+decide: {vs: pvp, delta: 0.1}  # every ratio against 1:1; 0.1: the smallest difference that matters
 datasets:
   # One dataset per task, the same for every algorithm and seed: the paper's protocol, on data
   # that no longer differs between runs. Collected by `benchsuite run` when missing.

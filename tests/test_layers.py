@@ -11,7 +11,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "benchsuite"
 
 LAYERS = [
     # utilities that know nothing of the benchmark's parts
-    ["errors", "budget", "files", "recording", "devices", "registry", "metrics"],
+    ["errors", "budget", "files", "recording", "devices", "registry", "metrics", "verdicts"],
     ["located", "records"],  # configs read with their errors located; run summaries, curves
     ["tasks", "provenance"],  # task families; what a result was made with
     ["evaluation", "humans"],  # the agent alone on fixed goals; the humans in the loop

@@ -46,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
         catalog.add_list,
         runs.add_run,
         reports.add_report,
+        reports.add_seeds,
         runs.add_validate,
         runs.add_evaluate,
         runs.add_train,

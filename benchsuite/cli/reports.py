@@ -1,5 +1,6 @@
 """`report`: a results folder's leaderboard, comparisons and plots (made by
-benchsuite.report.make), printed as a table, markdown, CSV or JSON."""
+benchsuite.report.make), printed as a table, markdown, CSV or JSON; `seeds`: the seeds a
+suite's verdicts need, planned from a pilot's runs."""
 
 import argparse
 import json
@@ -94,3 +95,46 @@ def add_report(commands) -> None:
         "--latest", action="store_true", help="the newest config of each label, the rest dropped"
     )
     report.set_defaults(handler=cmd_report)
+
+
+def cmd_seeds(args: argparse.Namespace) -> int:
+    from benchsuite.config import load_suite
+    from benchsuite.report.comparisons import of_suite, plan_seeds
+    from benchsuite.report.render import seeds_table
+    from benchsuite.report.runs import load_runs
+
+    suite = load_suite(args.suite, args.set)
+    if suite.decide is None:
+        raise BadInput(f"{args.suite}: the suite decides nothing (no decide:) to plan seeds for")
+    pilot = Path(args.pilot)
+    runs = load_runs(pilot)
+    if not runs:
+        raise BadInput(f"--pilot {pilot}: no runs there")
+    design = of_suite(suite)
+    planned = plan_seeds([run.summary for run in runs], design, max(1, len(suite.humans)))
+    if args.json:
+        print(json.dumps(planned, indent=2, allow_nan=False))
+        return 0
+    seeds = suite.seed_rounds.max if suite.seed_rounds else len(suite.seed_list)
+    console.print(seeds_table(planned, seeds))
+    console.print(
+        f"{suite.name}: seeds per cell for {100 * design.power:.0f}% power at the level of its "
+        "last look (Holm's first step), from the pilot's paired spread (spread: the standard "
+        "deviation of a pair's difference within a task); most: the seeds the suite runs",
+        highlight=False,
+    )
+    return 0
+
+
+def add_seeds(commands) -> None:
+    """`benchsuite seeds SUITE --pilot DIR`."""
+    seeds = command(
+        commands, "seeds", "the seeds a suite's verdicts need, planned from a pilot's runs"
+    )
+    seeds.add_argument("suite", help="a suite with decide:, e.g. suites/bench.yaml")
+    seeds.add_argument(
+        "--pilot", required=True, metavar="DIR", help="a results folder of the suite's labels"
+    )
+    set_flag(seeds)
+    seeds.add_argument("--json", action="store_true", help="print the plan as JSON")
+    seeds.set_defaults(handler=cmd_seeds)

@@ -64,8 +64,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def _run_rounds(args: argparse.Namespace, suite) -> int:
     """A suite that decides comparisons: its rounds of seeds, the verdicts after each."""
 
-    from benchsuite.report.comparisons import correction
-    from benchsuite.report.document import comparison_cells, describe_correction
+    from benchsuite.report.document import describe_correction
     from benchsuite.report.render import comparisons_table
     from benchsuite.runner.rounds import run_rounds
 
@@ -78,13 +77,13 @@ def _run_rounds(args: argparse.Namespace, suite) -> int:
         first_round = False  # --force redoes each run once, not once per round
         return status
 
-    def verdicts(record: dict, entries: list[dict]) -> None:
+    def verdicts(record: dict, entries: list[dict], used: dict) -> None:
         console.print(
             f"round of {record['rounds'][-1]['seeds']} seeds: verdicts, "
-            + describe_correction(correction(record["alpha"], len(entries), record["looks"])),
+            + describe_correction(used),
             highlight=False,
         )
-        console.print(comparisons_table([comparison_cells(e) for e in entries]))
+        console.print(comparisons_table(entries, used))
         if record["stopped"]:
             console.print(record["stopped"], highlight=False)
 

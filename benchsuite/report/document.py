@@ -6,9 +6,8 @@ import subprocess
 from collections.abc import Sequence
 from pathlib import Path
 
-from benchsuite.config import Comparison
 from benchsuite.records import RunSummary
-from benchsuite.report.comparisons import compare
+from benchsuite.report.comparisons import Design, compare
 from benchsuite.report.leaderboard import (
     COLUMNS,
     compare_to_baseline,
@@ -20,15 +19,12 @@ from benchsuite.report.leaderboard import (
     shown_columns,
 )
 from benchsuite.report.runs import Run
-from benchsuite.report.stats import fewest_pairs
 
 
 def build_report(
     results: Path,
     runs: list[Run],
-    comparisons: list[Comparison],
-    alpha: float,
-    looks: int,
+    design: Design,
     rounds: dict | None = None,
     baseline: list[dict] | None = None,
     notes: Sequence[str] = (),
@@ -38,9 +34,7 @@ def build_report(
     rows = leaderboard(summaries)
     if baseline is not None:
         compare_to_baseline(rows, baseline)
-    entries, correction = (
-        compare(summaries, comparisons, alpha, looks) if comparisons else ([], None)
-    )
+    entries, correction = compare(summaries, design) if design.comparisons else ([], None)
     done = [s for s in summaries if s.status == "done"]
     return {
         "title": _title(results, summaries),
@@ -60,8 +54,26 @@ def build_report(
         ),
         "rounds": rounds,
         "executions": list(executions),
-        "notes": list(notes),
+        "notes": [*notes, *screening_notes(entries, summaries)],
     }
+
+
+def screening_notes(entries: list[dict], summaries: list[RunSummary]) -> list[str]:
+    """Where some labels have more seeds than others (finalists of a screen, say): their
+    comparisons reuse the seeds the others ran, which may be those that chose them."""
+    seeds: dict[str, set[int]] = {}
+    for summary in summaries:
+        if summary.status == "done":
+            seeds.setdefault(summary.algorithm, set()).add(summary.seed)
+    if not entries or len({len(found) for found in seeds.values()}) < 2:
+        return []
+    fewest = min(seeds.values(), key=len)
+    more = sorted(label for label, found in seeds.items() if len(found) > len(fewest))
+    return [
+        f"{', '.join(more)} ran more seeds than the other labels ({len(fewest)}): where they "
+        "were chosen on those seeds (a screen), their comparisons reuse the seeds that chose "
+        "them and are not an independent confirmation"
+    ]
 
 
 def default_out(results: Path) -> Path:
@@ -106,22 +118,38 @@ def _title(results: Path, summaries: list[RunSummary]) -> str:
 
 
 def describe_correction(correction: dict) -> str:
-    looks = correction["looks"]
+    """How the verdicts were reached, in a few sentences."""
     count = correction["comparisons"]
-    spread = f"{count} comparison{'s' if count != 1 else ''}" + (
-        f" x {looks} looks (rounds of seeds)" if looks > 1 else ""
+    looks = correction["looks"]
+    text = (
+        f"Verdicts by the {correction['test']} (two-sided), with Holm's step-down over "
+        f"{count} comparison{'s' if count != 1 else ''} at family-wise alpha "
+        f"{correction['alpha']:g}"
     )
-    return (
-        f"family-wise error rate {correction['alpha']:g}, Bonferroni over {spread}: each "
-        f"interval at {100 * correction['level']:.4g}%; better / worse: the interval of the "
-        f"difference excludes 0 and at least {fewest_pairs(correction['level'])} (task, seed) "
-        "pairs differ (with fewer, no sign-flip test can decide at this level)"
+    if looks > 1:
+        spent = ", ".join(f"{alpha:.2g}" for alpha in correction["look_alphas"])
+        text += f", spent over {looks} looks {correction['spending']}-type ({spent})"
+    text += ". Better or worse: its Holm p is at most the look's alpha."
+    if correction["delta"] is not None:
+        text += (
+            f" Equivalent: the difference lies within +-{correction['delta']:g}, by two "
+            "one-sided tests held the same way."
+        )
+    return text + (
+        " Unresolved: these seeds cannot tell the two apart at this level. Each interval is"
+        " the test's, inverted, and simultaneous over its look's comparisons."
     )
 
 
 def describe_rounds(rounds: dict) -> str:
+    """The rounds `run` took and why it stopped, as it recorded them (a rounds.json written
+    before plans were recorded holds the verdicts of the rule of its day: the report's own
+    comparisons above are decided anew)."""
     counts = " -> ".join(str(r["seeds"]) for r in rounds["rounds"]) or "none yet"
-    return f"rounds of seeds: {counts} seeds per cell; {rounds['stopped']}"
+    text = f"rounds of seeds: {counts} seeds per cell; {rounds['stopped']}"
+    if "plan" not in rounds:
+        text += " (as recorded by an earlier version, under its verdict rule)"
+    return text
 
 
 def describe_execution(execution: dict) -> str:
@@ -137,17 +165,23 @@ def signed(value: float | None) -> str:
     return "-" if value is None else f"{value:+.2f}"
 
 
+def _interval_text(value: float | None, low: float | None, high: float | None) -> str:
+    return "-" if value is None else f"{signed(value)} [{signed(low)}, {signed(high)}]"
+
+
+def _p_text(entry: dict) -> str:
+    if entry["p_value"] is None:
+        return "-"
+    text = f"{entry['p_value']:.3g}"
+    return text if entry["p_exact"] else f"{text} +- {entry['p_error']:.1g}"
+
+
 def comparison_cells(entry: dict) -> dict[str, str]:
     """A comparison's figures as text."""
     best = []
     for side in ("algorithm", "vs"):
         if isinstance(entry[side], list) and entry[f"{side}_best"] is not None:
             best.append(f"{side}: {entry[f'{side}_best']}")
-    interval = (
-        "-"
-        if entry["diff"] is None
-        else f"{signed(entry['diff'])} [{signed(entry['diff_low'])}, {signed(entry['diff_high'])}]"
-    )
     prob = (
         "-"
         if entry["prob_improvement"] is None
@@ -156,24 +190,54 @@ def comparison_cells(entry: dict) -> dict[str, str]:
     return {
         "comparison": entry["name"] + (f" ({entry['human']})" if entry["human"] else ""),
         "best": ", ".join(best) or "-",
-        "diff": interval,
-        "prob": prob,
-        "prob_point": prob.split(" ")[0],
+        "diff": _interval_text(entry["diff"], entry["diff_low"], entry["diff_high"]),
+        "level": "-"
+        if entry["interval_level"] is None
+        else f"{100 * entry['interval_level']:.4g}%",
+        "p": _p_text(entry),
+        "p_adjusted": "-" if entry["p_adjusted"] is None else f"{entry['p_adjusted']:.3g}",
+        "look": str(entry["look"]),
         "verdict": entry["verdict"] + (f" ({entry['why']})" if entry.get("why") else ""),
         "seeds": str(entry["seeds"]),
         "seeds_needed": "-" if entry["seeds_needed"] is None else str(entry["seeds_needed"]),
+        "iqm": _interval_text(entry["iqm_diff"], entry["iqm_low"], entry["iqm_high"]),
+        "prob": prob,
     }
 
 
-COMPARISON_HEADERS = {
-    "comparison": "comparison",
-    "best": "best of a group",
-    "diff": "IQM difference [interval]",
-    "prob": "P(X > Y) [interval]",
-    "verdict": "verdict",
-    "seeds": "seeds",
-    "seeds_needed": "seeds needed (estimate)",
-}
+def comparison_headers(entries: list[dict], correction: dict, short: bool = False) -> dict:
+    """The comparisons' column headers, each interval's level in its header (a `level`
+    column where the rows' levels differ), and the columns worth showing."""
+    levels = {entry["interval_level"] for entry in entries if entry["interval_level"]}
+    level = f"{100 * levels.pop():.4g}%" if len(levels) == 1 else "its level"
+    planned = correction["delta"]
+    target = f"delta {planned:g}" if planned is not None else "the observed difference"
+    power = f"{100 * correction['power']:.0f}%"
+    headers = {
+        "comparison": "comparison",
+        "best": "best of a group",
+        "diff": f"mean diff [{level}]" if short else f"mean difference [{level} interval]",
+        "level": "level",
+        "p": "p" if short else "p (exact)",
+        "p_adjusted": "Holm p",
+        "look": "look",
+        "verdict": "verdict",
+        "seeds": "n" if short else "seeds",
+        "seeds_needed": "need" if short else f"seeds for {power} power at {target}",
+        "iqm": "IQM difference [95% bootstrap]",
+        "prob": "P(X > Y), unpaired [95% bootstrap]",
+    }
+    cells = [comparison_cells(entry) for entry in entries]
+    drop = set()
+    if all(c["best"] == "-" for c in cells):
+        drop.add("best")
+    if len(levels) <= 1:
+        drop.add("level")
+    if correction["looks"] == 1:
+        drop.add("look")
+    if short:
+        drop |= {"best", "p_adjusted", "iqm", "prob", "level"}
+    return {key: header for key, header in headers.items() if key not in drop}
 
 
 def to_markdown(report: dict, plots: list[str]) -> str:
@@ -191,14 +255,10 @@ def to_markdown(report: dict, plots: list[str]) -> str:
     if ranking:
         text += "\n## Ranking by human (IQM of final success, rank, S)\n\n" + _table(*ranking)
     if report["comparisons"]:
-        text += "\n## Paired comparisons\n\n" + describe_correction(report["correction"]) + ".\n\n"
+        text += "\n## Paired comparisons\n\n" + describe_correction(report["correction"]) + "\n\n"
+        headers = comparison_headers(report["comparisons"], report["correction"])
         cells = [comparison_cells(entry) for entry in report["comparisons"]]
-        columns = [
-            k for k in COMPARISON_HEADERS if k != "best" or any(c["best"] != "-" for c in cells)
-        ]
-        text += _table(
-            [COMPARISON_HEADERS[k] for k in columns], [[c[k] for k in columns] for c in cells]
-        )
+        text += _table(list(headers.values()), [[c[k] for k in headers] for c in cells])
     if report["rounds"]:
         text += "\n" + describe_rounds(report["rounds"]) + ".\n"
     if report["executions"]:

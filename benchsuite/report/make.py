@@ -42,12 +42,12 @@ def make_report(
     runs, notes = choose_runs(results, suite, latest)
     rounds = read_rounds(results)
     algorithms = sorted({run.summary.algorithm for run in runs})
-    comparisons, alpha, looks = design(list(vs), suite, rounds, algorithms)
+    planned = design(list(vs), suite, rounds, algorithms)
     reference = None
     if baseline:
         reference = leaderboard([run.summary for run in load_runs(baseline)])
     report = build_report(
-        results, runs, comparisons, alpha, looks, rounds, reference, notes, read_executions(results)
+        results, runs, planned, rounds, reference, notes, read_executions(results)
     )
     out = out or default_out(results)
     drawn = []

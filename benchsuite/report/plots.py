@@ -3,7 +3,7 @@
 - aggregates.png: IQM, mean, median and optimality gap of final success per algorithm, with
   95% stratified bootstrap intervals;
 - performance_profile.png: the share of runs above each success level, with intervals;
-- probability_of_improvement.png: P(X > Y) of each paired comparison, with its interval;
+- probability_of_improvement.png: P(X > Y) of each paired comparison, with its 95% interval;
 - success_curve.png, return_curve.png: evaluation success and return against env steps, one
   panel per task, the mean over seeds with a 95% bootstrap band (success clipped to [0, 1] by
   construction: the band is a set of resampled means); a learner whose curve stops early
@@ -173,7 +173,7 @@ class _Figures:
             pair_separator=" ; ",
             ax=ax,
             colors=[self.colors.get(_best_label(entry, self), "gray") for entry in entries],
-            xlabel=f"P(X > Y), {100 * entries[0]['level']:.4g}% paired interval",
+            xlabel="P(X > Y), unpaired, 95% paired-bootstrap interval",
             left_ylabel="X",
             right_ylabel="Y",
             labelsize="medium",

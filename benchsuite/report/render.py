@@ -11,19 +11,11 @@ from rich.table import Table
 
 from benchsuite.report.document import (
     comparison_cells,
+    comparison_headers,
     describe_correction,
     describe_rounds,
 )
 from benchsuite.report.leaderboard import SHORT, formatted, ranking_by_human
-
-COMPARISON_COLUMNS = {
-    "comparison": "comparison",
-    "diff": "IQM diff [interval]",
-    "prob_point": "P(X>Y)",
-    "verdict": "verdict",
-    "seeds": "n",
-    "seeds_needed": "need",
-}
 
 
 def print_report(console: Console, report: dict) -> None:
@@ -52,14 +44,9 @@ def print_report(console: Console, report: dict) -> None:
         console.print("ranking by human: IQM of final success (rank), S", highlight=False)
         console.print(_table(*ranking))
     if report["comparisons"]:
-        console.print(comparisons_table([comparison_cells(e) for e in report["comparisons"]]))
-        console.print(
-            "paired comparisons: "
-            + describe_correction(report["correction"])
-            + "; need: seeds per cell that would resolve a difference of the observed size "
-            "(an estimate)",
-            highlight=False,
-        )
+        console.print(comparisons_table(report["comparisons"], report["correction"]))
+        console.print(describe_correction(report["correction"]), highlight=False)
+        console.print(_need_legend(report["correction"]), highlight=False)
         for entry in report["comparisons"]:
             best = [
                 f"{side} {entry[f'{side}_best']}"
@@ -78,11 +65,40 @@ def print_report(console: Console, report: dict) -> None:
         )
 
 
-def comparisons_table(cells: list[dict[str, str]]) -> Table:
+def comparisons_table(entries: list[dict], correction: dict) -> Table:
     """The comparisons, one line each (the comparison's name may wrap, nothing is cut)."""
-    names = list(COMPARISON_COLUMNS)
-    lines = [[cell[name] for name in names] for cell in cells]
-    return _table([COMPARISON_COLUMNS[name] for name in names], lines, wrap_first=True)
+    headers = comparison_headers(entries, correction, short=True)
+    cells = [comparison_cells(entry) for entry in entries]
+    lines = [[cell[name] for name in headers] for cell in cells]
+    return _table(list(headers.values()), lines, wrap_first=True)
+
+
+def seeds_table(planned: list[dict], most: int) -> Table:
+    """A suite's seeds planned from a pilot, one line per comparison; `most`: the seeds per
+    cell the suite runs at most."""
+    headers = ["comparison", "pilot n", "mean diff", "spread", "against", "need", "most"]
+    lines = [
+        [
+            row["name"] + (f" ({row['human']})" if row["human"] else ""),
+            str(row["pilot_seeds"]),
+            "-" if row["diff"] is None else f"{row['diff']:+.2f}",
+            "-" if row.get("spread") is None else f"{row['spread']:.2f}",
+            row.get("against", "-"),
+            "-" if row["seeds_needed"] is None else str(row["seeds_needed"]),
+            str(most),
+        ]
+        for row in planned
+    ]
+    return _table(headers, lines, wrap_first=True)
+
+
+def _need_legend(correction: dict) -> str:
+    target = correction["delta"]
+    against = f"a difference of delta {target:g}" if target is not None else "the observed one"
+    return (
+        f"p: the exact test's; need: seeds per cell for {100 * correction['power']:.0f}% power "
+        f"against {against}"
+    )
 
 
 def _has_human(rows: list[dict]) -> bool:

@@ -1,8 +1,9 @@
 """Interval estimates over runs x tasks, as rliable defines them: the IQM, mean, median and
 optimality gap of final success and the performance profile, each with a 95% stratified
-bootstrap interval; paired comparisons of two algorithms (the difference of their IQMs and
-the probability of improvement, with a paired stratified bootstrap), their verdicts and the
-seeds a verdict would need. Pure functions on arrays: (runs, tasks) score matrices.
+bootstrap interval; and the description of a paired comparison (the difference of IQMs and
+the probability of improvement, with a paired stratified bootstrap). Descriptions only: the
+verdicts come from the exact test of `benchsuite.verdicts`. Pure functions on arrays: (runs,
+tasks) score matrices.
 
 The statistics are rliable's (`rliable.metrics`, its percentile stratified bootstrap); the
 resampling is done here, vectorised over all resamples at once: rliable's loop costs about
@@ -10,14 +11,11 @@ resampling is done here, vectorised over all resamples at once: rliable's loop c
 same numbers.
 """
 
-import math
-
 import numpy as np
 import scipy.stats
 
 BOOTSTRAP_REPS = 10_000
-"""Resamples per interval; seeded, so a report is reproducible. Enough for the tails that
-Bonferroni-corrected intervals read (0.3% at 8 comparisons)."""
+"""Resamples per interval; seeded, so a report is reproducible."""
 
 
 def stratified_resamples(
@@ -100,9 +98,8 @@ def paired_difference(
     draws for every matrix (paired). A side of several members scores as its best member, chosen
     again in each resample, so that the interval carries the choice.
 
-    Returns diff, diff_low, diff_high, prob_improvement, prob_low, prob_high, the members
-    chosen on the data (best_x, best_y: indices), and `p_value`: twice the smaller share of
-    resampled differences on either side of 0 (at most 1)."""
+    Returns diff, diff_low, diff_high, prob_improvement, prob_low, prob_high, and the members
+    chosen on the data (best_x, best_y: indices)."""
     matrices = np.stack([*x, *y]).astype(float)  # (members, seeds, tasks)
     resampled = stratified_resamples(matrices, reps, seed)  # (members, reps, seeds, tasks)
     scores = iqm(resampled)  # (members, reps)
@@ -116,7 +113,6 @@ def paired_difference(
     probs = probability_of_improvement(resampled[chosen_x, rows], resampled[chosen_y, rows])
     diff_low, diff_high = _percentiles(diffs, level)
     prob_low, prob_high = _percentiles(probs, level)
-    p_value = min(1.0, 2.0 * min(np.mean(diffs <= 0.0), np.mean(diffs >= 0.0)))
     return {
         "diff": float(point[best_x] - point[best_y]),
         "diff_low": float(diff_low),
@@ -126,13 +122,13 @@ def paired_difference(
         "prob_high": float(prob_high),
         "best_x": best_x,
         "best_y": best_y - split,
-        "p_value": float(p_value),
     }
 
 
 def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """rliable's P(X > Y): per task the share of (x run, y run) pairs with x above y, ties
-    counting half, averaged over tasks; over the last two axes (runs, tasks)."""
+    """rliable's P(X > Y): per task the share of all (x run, y run) pairs with x above y,
+    ties counting half, averaged over tasks; over the last two axes (runs, tasks). Unpaired:
+    it compares every run of X with every run of Y, not each seed's pair."""
     above = (x[..., :, None, :] > y[..., None, :, :]).mean(axis=(-3, -2))
     ties = (x[..., :, None, :] == y[..., None, :, :]).mean(axis=(-3, -2))
     return (above + 0.5 * ties).mean(axis=-1)
@@ -141,34 +137,3 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 def _percentiles(estimates: np.ndarray, level: float) -> np.ndarray:
     tail = (1.0 - level) / 2.0
     return np.quantile(estimates, [tail, 1.0 - tail], axis=0)
-
-
-def verdict(low: float, high: float) -> str:
-    """`better` when the interval of the difference lies above 0, `worse` when below,
-    `unresolved` when it holds 0."""
-    if low > 0.0:
-        return "better"
-    if high < 0.0:
-        return "worse"
-    return "unresolved"
-
-
-def fewest_pairs(level: float) -> int:
-    """The fewest differing (task, seed) pairs at which a sign-flip (randomisation) test of a
-    paired difference, which assumes nothing of the scores' distribution, can reach `level`.
-    Under "no difference" each differing pair's sign is a coin flip: n pairs have 2^n equally
-    likely sign patterns, and the two most extreme (every pair one way) together have
-    probability 2 / 2^n, so such a test cannot decide at `level` while 2^(1 - n) > 1 - level.
-    The percentile bootstrap knows nothing of this: with 3 pairs all of one sign, its interval
-    never holds 0, though such a pattern comes about by chance one time in four."""
-    return math.ceil(1.0 - math.log2(1.0 - level) - 1e-9)
-
-
-def seeds_needed(diff: float, low: float, high: float, seeds: int) -> int | None:
-    """The fewest seeds at which an interval as wide (per seed) as this one would exclude 0
-    around a difference of this size: its half-width towards 0 shrinks as 1 / sqrt(seeds), so
-    n' > n (half / |diff|)^2. An estimate; None when the observed difference is 0."""
-    half = diff - low if diff > 0 else high - diff
-    if diff == 0.0:
-        return None
-    return max(seeds, math.floor(seeds * (half / abs(diff)) ** 2) + 1)
