@@ -186,7 +186,10 @@ def test_an_override_of_a_mapping_is_located_at_the_override(suites):
 
 
 def test_rounds_of_seeds_and_the_comparisons_they_decide(suites):
-    decided = GOOD + "decide: {vs: pvp, comparisons: [{algorithm: [pvp_2to1, expert], vs: pvp}]}\n"
+    decided = (
+        GOOD
+        + "decide: {vs: pvp, delta: 0.1, comparisons: [{algorithm: [pvp_2to1, expert], vs: pvp}]}\n"
+    )
     suite = load_suite(suites("d.yaml", decided), ["seeds={min: 3, max: 10, step: 4}"])
     assert suite.seed_rounds.counts() == [3, 7, 10]
     assert suite.seed_list == [0, 1, 2] and suite.with_seeds(7).seed_list == list(range(7))
