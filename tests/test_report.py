@@ -102,9 +102,10 @@ def test_the_leaderboard_matches_the_files(results):
     (comparison,) = report["comparisons"]
     assert (comparison["algorithm"], comparison["vs"]) == ("bc", "pvp")
     assert comparison["prob_improvement"] == pytest.approx(np.mean(per_task))
-    assert comparison["diff"] == pytest.approx(
+    assert comparison["iqm_diff"] == pytest.approx(
         trim_mean(bc.ravel(), 0.25) - trim_mean(pvp.ravel(), 0.25)
     )
+    assert comparison["diff"] == pytest.approx((bc - pvp).mean())  # the decision statistic
     assert (folder / "report" / "report.md").read_text().startswith("# suite: 25 runs")
     assert json.loads((folder / "report" / "report.json").read_text()) == report
 
