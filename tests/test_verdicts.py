@@ -571,3 +571,18 @@ def test_seeds_plans_a_suite_from_a_pilot():
     assert "pvp_2to1 vs pvp" in table.stdout and "need" in table.stdout
     refused = run_cli("seeds", "suites/smoke.yaml", "--pilot", "baselines/bench")
     assert refused.returncode == 2 and "decides nothing" in flat(refused.stderr)
+
+
+def test_a_comparison_that_cannot_reach_its_margin_stops_as_futile_at_an_early_look():
+    """As `run` decides after its first round of a 5-to-10 design: a spread that the design's
+    10 seeds cannot resolve to +-0.02 stops the comparison; at the last look it is unresolved."""
+    noisy = _matrix(0.4, 6, seeds=5)  # as good as ref, give or take: +0.03
+    summaries = _summaries({"ref": REF[:5], "noisy": noisy})
+    comparison = Comparison(algorithm="noisy", vs="ref")
+    early = Design([comparison], delta=0.02, looks=[5, 10], taken=[5])
+    (entry,), _ = compare(summaries, early)
+    assert entry["verdict"] == "unresolved" and entry["futile"]
+    assert entry["why"].startswith("futile")
+    last = Design([comparison], delta=0.02, looks=[5], taken=[5])
+    (entry,), _ = compare(summaries, last)
+    assert entry["verdict"] == "unresolved" and not entry["futile"]

@@ -215,7 +215,7 @@ def decide(cells: dict, keys: list[tuple], plan: Design) -> list[dict]:
         adjusted = step_down(
             [[tests[i].p_value, *_equivalence(tests[i])] for i in runnable], alphas[look]
         )
-        final = look == len(alphas) - 1 or look == len(counts) - 1
+        final = look == len(alphas) - 1  # the design's last look: nothing left to stop
         for i, adjusted_ps in zip(runnable, adjusted, strict=True):
             test = tests[i]
             found = {
@@ -255,10 +255,20 @@ def _futile(test: "_Test", plan: Design, comparisons: int) -> bool:
     of interest (delta, or the difference seen where larger), at its last look's alpha."""
     if plan.delta is None or not plan.looks:
         return False
-    level = plan.look_alphas()[-1] / (comparisons * test.groups)
-    target = max(plan.delta, abs(test.estimate))
-    needed = seeds_for_power(test.differences, level, plan.power, target)
+    needed = _seeds_for(test, plan, comparisons, max(plan.delta, abs(test.estimate)))
     return needed is not None and needed > plan.looks[-1]
+
+
+def _planned_level(test: "_Test", plan: Design, comparisons: int) -> float:
+    """The level seeds are planned at: the alpha of the design's last look at Holm's first
+    step, divided by a group's pairs."""
+    return plan.look_alphas()[-1] / (comparisons * test.groups)
+
+
+def _seeds_for(test: "_Test", plan: Design, comparisons: int, target: float | None) -> int | None:
+    """Seeds per cell for the planned power against `target` (None: the difference seen)."""
+    level = _planned_level(test, plan, comparisons)
+    return seeds_for_power(test.differences, level, plan.power, target)
 
 
 def _test(cells: dict, key: tuple, count: int | None, delta: float | None) -> _Test | None:
@@ -347,7 +357,7 @@ def _entry(key: tuple, decision: dict, plan: Design) -> dict:
     needed, needed_for = None, None
     if verdict in ("unresolved", "futile"):
         needed, needed_for = _seeds_needed(test, plan, decision)
-        why = _why_unresolved(test, decision, needed)
+        why = _why_unresolved(test, decision)
         verdict = "unresolved"
     return {
         **entry,
@@ -389,22 +399,20 @@ def _interval(test: _Test, level: float) -> tuple[float, float]:
 
 
 def _seeds_needed(test: _Test, plan: Design, decision: dict) -> tuple[int | None, str | None]:
-    """Seeds per cell for the planned power at the level of the design's last look (Holm's
-    first step), against delta, else the observed difference."""
-    level = plan.look_alphas()[-1] / (decision["open"] * test.groups)
-    needed = seeds_for_power(test.differences, level, plan.power, plan.delta)
+    """Seeds per cell for the planned power against delta, else the observed difference."""
+    needed = _seeds_for(test, plan, decision["open"], plan.delta)
     if needed is None:
         return None, None
     target = f"delta {plan.delta:g}" if plan.delta is not None else "the observed difference"
     return needed, target
 
 
-def _why_unresolved(test: _Test, decision: dict, needed: int | None) -> str | None:
+def _why_unresolved(test: _Test, decision: dict) -> str | None:
     differing = int(np.count_nonzero(test.differences))
     level = decision["alpha"] / decision["open"]
     smallest = test.groups * signflip.smallest_p(differing)
     if decision["verdict"] == "futile":
-        return f"futile: {needed} seeds per cell needed, more than the design allows"
+        return "futile: the design's most seeds give less than the planned power"
     if smallest > level:
         return (
             f"{differing} differing pairs: the exact test's smallest p, {smallest:.3g}, is "
@@ -451,7 +459,6 @@ def plan_seeds(summaries: list[RunSummary], plan: Design, humans: int = 1) -> li
             if test is None:
                 planned.append({**row, "seeds_needed": None, "spread": None, "diff": None})
                 continue
-            level = plan.look_alphas()[-1] / (comparisons * test.groups)
             differences = test.differences
             planned.append(
                 {
@@ -462,8 +469,8 @@ def plan_seeds(summaries: list[RunSummary], plan: Design, humans: int = 1) -> li
                     "spread": float(np.sqrt(differences.var(axis=0, ddof=1).mean()))
                     if len(test.seeds) > 1
                     else None,
-                    "level": level,
-                    "seeds_needed": seeds_for_power(differences, level, plan.power, plan.delta),
+                    "level": _planned_level(test, plan, comparisons),
+                    "seeds_needed": _seeds_for(test, plan, comparisons, plan.delta),
                     "against": f"delta {plan.delta:g}" if plan.delta is not None else "pilot's",
                 }
             )

@@ -39,11 +39,6 @@ class Tested:
     error: float = 0.0
 
 
-def estimate(differences: np.ndarray) -> float:
-    """The task-balanced mean difference: the mean over tasks of each task's mean."""
-    return float(np.asarray(differences, float).mean(axis=0).mean())
-
-
 @dataclass(frozen=True)
 class Tails:
     """The one-sided p values of the null "the difference is `shift`": against a difference
