@@ -26,7 +26,7 @@ REPORTS = {
     "baselines/imitation-refits": [],
 }
 """Each committed results folder and the options its report/ is written with."""
-DOCUMENTS = ["README.md", "docs/algorithms.md", "docs/suites.md"]
+DOCUMENTS = ["README.md", "docs/results.md", "docs/algorithms.md", "docs/suites.md"]
 """The files whose tables come from the reports."""
 
 

@@ -29,8 +29,14 @@ def test_a_committed_report_is_what_report_writes_today(folder, tmp_path):
 
 def test_every_table_of_the_readme_is_its_reports_table():
     readme = (ROOT / "README.md").read_text()
-    assert len(readme_tables.SOURCE.findall(readme)) >= 6
+    assert readme_tables.SOURCE.findall(readme), "the README quotes the bench's verdicts"
     assert readme_tables.refresh(readme) == readme, "run `make readme`"
+
+
+def test_the_readme_is_one_a_newcomer_can_hold():
+    """At most 200 lines; the results and their narrative are in docs/results.md."""
+    assert len((ROOT / "README.md").read_text().splitlines()) <= 200
+    assert len(readme_tables.SOURCE.findall((ROOT / "docs/results.md").read_text())) >= 6
 
 
 @pytest.mark.parametrize("document", [d for d in readme_tables.DOCUMENTS if d != "README.md"])
