@@ -49,7 +49,7 @@ from benchsuite.datasets.recipe import DatasetRecipe
 from benchsuite.datasets.store import NAME_PATTERN
 from benchsuite.errors import BadInput, UnknownName
 from benchsuite.humans import human_class
-from benchsuite.humans.simulated import SimulatedHumanConfig, with_task_rule
+from benchsuite.humans.simulated import SimulatedHumanConfig, on_task
 from benchsuite.located import Lines, describe, dotted, locate, problems_of, read_yaml
 from benchsuite.registry import TASKS
 from benchsuite.verdicts.error import look_alphas
@@ -311,7 +311,7 @@ def _check_rules_fit_tasks(suite: Suite, path: Path, lines: dict) -> list[str]:
         config = SimulatedHumanConfig.model_validate(spec)
         for task in suite.tasks:
             try:
-                with_task_rule(config, TASKS.get(task))
+                on_task(config, TASKS.get(task))
             except BadInput as error:
                 problem = locate(path, lines, where, f"{dotted(where)}: {error}")
                 if problem not in problems:  # one per family for a threshold

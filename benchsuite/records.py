@@ -34,6 +34,9 @@ class CurvePoint(BaseModel):
     human_steps: int | None  # human-controlled steps so far (None: no human in the loop)
     intervention_rate: float | None  # human share of the steps since the previous point
     # (None: no human, or no step since the previous point)
+    train_success: float | None = None  # the share of the training episodes ended since the
+    # previous point that succeeded, the human in the loop where the run has one (None: none
+    # ended)
     train_s: float  # wall seconds of the run so far, its evaluations left out
     cost: float | None = None  # mean safety cost per episode (None, and no column: the task
     # has no safety cost)
@@ -76,6 +79,10 @@ class RunSummary(BaseModel):
     final_success: float | None = None  # success rate at the final evaluation
     best_success: float | None = None  # the highest success rate of the curve
     final_return: float | None = None  # mean return at the final evaluation
+    train_success: float | None = None  # the training episodes' success in the last interval
+    # of the curve, the human in the loop where the run has one
+    dependence: float | None = None  # train_success - final_success, with a human in the
+    # loop: the success the agent still owes the human
     human_steps: int | None = None  # steps in the online human's control
     dataset_human_steps: int | None = None  # human steps of a recorded human's dataset
     total_human_steps: int | None = None  # human_steps + dataset_human_steps
@@ -124,11 +131,17 @@ class RunSummary(BaseModel):
         return self.final_success
 
     def to_file(self) -> dict:
-        """The content of summary.json."""
+        """The content of summary.json: the keys of KEYS_WHERE_SET only where set."""
         data = self.model_dump()
-        if data["error"] is None:
-            del data["error"]
+        for key in KEYS_WHERE_SET:
+            if data[key] is None:
+                del data[key]
         return data
+
+
+KEYS_WHERE_SET = ("train_success", "dependence", "error")
+"""summary.json keys written only where set: a failed run's error; the training episodes'
+success, which runs before it was recorded lack."""
 
 
 LABELS = ("run_id", "suite", "algorithm", "algo", "task", "human", "seed", "status")

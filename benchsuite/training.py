@@ -120,7 +120,7 @@ class Session:
         self._started = time.perf_counter()
         self.seconds = {"updates": 0.0, "env": 0.0, "evaluation": 0.0}  # the human's: control
         self._eval_env: gym.Env | None = None  # made at the first evaluation, kept for the others
-        self._last_point = (0, 0)  # (env steps, human steps) at the previous curve point
+        self._last_point = (0, 0, 0)  # (env steps, human steps, episodes) at the previous point
         with self.timing("env"):
             self.obs, _ = self.env.reset(seed=seed)
         self.env.action_space.seed(seed)
@@ -231,10 +231,9 @@ class Session:
             )
         human_steps = self.human_steps
         train_s = time.perf_counter() - self._started - self.seconds["evaluation"]
-        steps_since, human_since = (
-            self.env_steps - self._last_point[0],
-            human_steps - self._last_point[1],
-        )
+        steps_since = self.env_steps - self._last_point[0]
+        human_since = human_steps - self._last_point[1]
+        ended = self.episodes[self._last_point[2] :]
         self.curve.append(
             CurvePoint(
                 env_steps=self.env_steps,
@@ -244,12 +243,13 @@ class Session:
                 intervention_rate=(human_since / steps_since if steps_since else None)
                 if self.human is not None
                 else None,
+                train_success=float(np.mean([e["success"] for e in ended])) if ended else None,
                 train_s=train_s,
                 cost=mean_cost(results) if self.task.has_cost else None,
                 extras=self.algorithm.curve_extras(),
             )
         )
-        self._last_point = (self.env_steps, human_steps)
+        self._last_point = (self.env_steps, human_steps, len(self.episodes))
         if self.on_evaluation is not None:
             self.on_evaluation(self.curve[-1])
 

@@ -145,3 +145,30 @@ def test_stock_sb3_td3_trains_inside_shared_control():
     assert figures["episodes"] == 3  # SB3 reset at each truncation (horizon 100)
     assert 0.0 <= figures["kappa_hat"] <= 1.0
     env.close()
+
+
+def test_the_curve_holds_the_training_episodes_success_with_the_human_beside_the_agent_s():
+    from benchsuite.budget import Budget
+    from benchsuite.runner.execute import run_summary
+    from benchsuite.training import train
+
+    budget = Budget(env_steps=400, eval_every=200, eval_episodes=1, horizon=50)
+    _, result = train(TASKS.get("reach-v3"), {"algo": "bc"}, {"model": "simulated"}, budget, 0)
+    ends = [0, 200, 400]
+    for point, start, end in zip(result.curve[1:], ends, ends[1:], strict=False):
+        ended = [e["success"] for e in result.episodes if start < e["env_steps"] <= end]
+        assert ended and point.train_success == np.mean(ended)
+    assert result.curve[0].train_success is None  # no episode has ended before training
+    spec = {
+        "run_id": "r",
+        "suite": "t",
+        "algorithm_name": "bc",
+        "algorithm": {"algo": "bc"},
+        "task": "reach-v3",
+        "human_name": "h",
+        "seed": 0,
+    }
+    summary = run_summary(spec, result)
+    final = result.curve[-1]
+    assert summary.train_success == final.train_success
+    assert summary.dependence == final.train_success - final.success

@@ -10,6 +10,7 @@ from pydantic import ValidationError
 from benchsuite.errors import BadInput
 from benchsuite.files import write_json
 from benchsuite.records import (
+    KEYS_WHERE_SET,
     SUMMARY_FIGURES,
     CurvePoint,
     RunSummary,
@@ -47,7 +48,9 @@ def test_an_old_summary_loads_migrated():
     assert summary.final_success == old["final_success"]
 
 
-def test_a_summary_file_has_the_fields_in_order_with_nulls_and_error_only_when_failed(tmp_path):
+def test_a_summary_file_has_the_fields_in_order_with_nulls_and_some_keys_only_where_set(
+    tmp_path,
+):
     spec = {
         "run_id": "reach-v3.pvp.careful.s0-0123456789",
         "suite": "t",
@@ -59,9 +62,12 @@ def test_a_summary_file_has_the_fields_in_order_with_nulls_and_error_only_when_f
     }
     failed = RunSummary.of_spec(spec, "failed", wall_s=1.5, error="ValueError: no")
     data = failed.to_file()
-    assert list(data)[8:-1] == list(SUMMARY_FIGURES) and list(data)[-1] == "error"
+    always = [key for key in SUMMARY_FIGURES if key not in KEYS_WHERE_SET]
+    assert list(data)[8:-1] == always and list(data)[-1] == "error"
     assert data["final_success"] is None and data["wall_s"] == 1.5
     assert "error" not in RunSummary.of_spec(spec, "done").to_file()
+    measured = RunSummary.of_spec(spec, "done", train_success=0.5, dependence=0.25).to_file()
+    assert measured["train_success"] == 0.5 and measured["dependence"] == 0.25
     write_summary(tmp_path, failed)
     assert read_summary(tmp_path) == failed
     with pytest.raises(ValidationError):  # frozen
@@ -90,13 +96,14 @@ def test_a_curve_point_is_a_row_of_curve_csv_in_the_file_order(tmp_path):
         "return",
         "human_steps",
         "intervention_rate",
+        "train_success",
         "train_s",
     ]
     costly = plain.model_copy(update={"cost": 2.0, "extras": {"ratio": 4.0}})
     assert list(costly.row())[-2:] == ["cost", "ratio"]
     write_curve(tmp_path, [plain, costly])
     assert (tmp_path / "curve.csv").read_text().splitlines() == [
-        "env_steps,success,return,human_steps,intervention_rate,train_s,cost,ratio",
-        "0,0.5,4.25,,,0.1,,",
-        "0,0.5,4.25,,,0.1,2.0,4.0",
+        "env_steps,success,return,human_steps,intervention_rate,train_success,train_s,cost,ratio",
+        "0,0.5,4.25,,,,0.1,,",
+        "0,0.5,4.25,,,,0.1,2.0,4.0",
     ]

@@ -41,8 +41,8 @@ from benchsuite.humans.simulated import (
     SimulatedHuman,
     SimulatedHumanConfig,
     check_threshold,
+    on_task,
     task_rule,
-    with_task_rule,
 )
 from benchsuite.metrics import compliance_figures
 from benchsuite.tasks import Task
@@ -587,7 +587,7 @@ def fit_holds(
     with its own seed would repeat its draws and agree by construction."""
     if seed is None:
         seed = int(recording.metadata.get("seed") or 0) + 1
-    config = with_task_rule(config, task)
+    config = on_task(config, task)
     person = judged_steps(recording, task, config.rule, config.threshold)
     fitted = replay(recording, task, config, seed)
     counts = {

@@ -7,8 +7,8 @@ rule `direction` accepts an agent that moves the hand the expert's way at its ow
 slow expert), and flags one that moves elsewhere.
 
 Which rules fit a task is the task's `rules`: `direction` reads Meta-World's
-(dx, dy, dz, gripper) actions, `density` needs an expert with a Gaussian policy (MetaDrive's),
-the gap rules fit any action box.
+(dx, dy, dz, gripper) actions, `density` needs an expert with a Gaussian policy (MetaDrive's, or
+an SB3 PPO file named as the human's `expert`), the gap rules fit any action box.
 """
 
 import math
@@ -63,10 +63,11 @@ class GapRule:
 class DensityRule:
     """C = 1 when the expert's Gaussian policy gives the action a density below `threshold`.
 
-    The PVP reference's simulated driver on MetaDrive: it takes over when the expert's action
-    probability at the agent's action, exp(sum of the per-dimension Gaussian log-densities),
-    falls below 1 - free_level = 0.05. One difference: the Gaussian is centred on the expert's
-    action (its mean clipped to the action box), where the reference keeps the raw mean. Where
+    PVP4Real's simulated driver on MetaDrive (its FakeHumanEnv): it takes over when the
+    expert's action probability at the agent's action, exp(sum of the per-dimension Gaussian
+    log-densities), falls below 1 - free_level = 0.05. One difference: the Gaussian is
+    centred on the expert's action (its mean clipped to the action box), where PVP4Real keeps
+    the raw mean. Where
     that mean leaves the box (braking harder than -1 before a crash) no action in the box
     would comply under the raw mean, not even the expert's own: the human would count as
     erring at every such step, and epsilon-hat would no longer measure its mistakes.

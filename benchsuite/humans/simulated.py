@@ -22,6 +22,7 @@ falls by `recovery` per agent-controlled step; the human then errs and misses at
     kappa_t = kappa + (1 - kappa) * kappa_gain * L
 """
 
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -32,6 +33,7 @@ from benchsuite.humans.base import Human, HumanStep
 from benchsuite.humans.rules import make_rule
 from benchsuite.registry import HUMANS, TASKS
 from benchsuite.tasks import Advice, Task
+from benchsuite.tasks.checkpoint import file_hash
 
 
 class FatigueConfig(BaseModel):
@@ -41,6 +43,15 @@ class FatigueConfig(BaseModel):
     recovery: float = Field(0.005, ge=0.0, le=1.0, description="workload removed per idle step")
     epsilon_gain: float = Field(0.5, ge=0.0, le=1.0, description="share of 1 - epsilon at L = 1")
     kappa_gain: float = Field(0.5, ge=0.0, le=1.0, description="share of 1 - kappa at L = 1")
+
+
+class ExpertCheckpoint(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    checkpoint: str = Field(description="path of a Stable-Baselines3 PPO file (model.save's zip)")
+    content_hash: str | None = Field(
+        None, pattern=r"^[0-9a-f]{64}$", description="the file's SHA-256 (set by planning)"
+    )
 
 
 class SimulatedHumanConfig(BaseModel):
@@ -60,6 +71,16 @@ class SimulatedHumanConfig(BaseModel):
         None, description="the intention rule C; None: the task's (direction on Meta-World)"
     )
     threshold: float | None = Field(None, description="the rule's threshold; None: its default")
+    expert: ExpertCheckpoint | None = Field(
+        None,
+        description="the expert the human consults, {checkpoint: PATH}: an SB3 PPO policy; "
+        "None: the task's own",
+    )
+    takeover_action: Literal["mean", "sample"] = Field(
+        "mean",
+        description="what the human issues in control: the expert's action (its Gaussian's "
+        "mean), or a draw from that Gaussian (PVP4Real's driver)",
+    )
     mistake: Literal["uniform", "noise", "noop"] = Field(
         "uniform",
         description="what a mistake is: a uniform random action, the expert's plus "
@@ -102,14 +123,20 @@ def task_rule(rule: str | None, task: Task) -> str:
     return rule or task.default_rule
 
 
-def with_task_rule(config: SimulatedHumanConfig, task: Task) -> SimulatedHumanConfig:
-    """The config with the rule it uses on `task` written in. A rule that cannot judge the
-    task's actions, or a threshold out of its range, is bad input."""
+def on_task(config: SimulatedHumanConfig, task: Task) -> SimulatedHumanConfig:
+    """The config as it runs on `task`, the rule it uses written in. Bad input: a rule that
+    cannot judge the task's actions, a threshold out of its range, an expert file that cannot
+    advise on the task, a drawn takeover action or the density rule without a Gaussian
+    expert."""
     rule = task_rule(config.rule, task)
-    if rule not in task.rules:
+    gaussian = config.expert is not None or task.gaussian_expert
+    rules = list(task.rules)
+    if config.expert is not None and "density" not in rules:
+        rules.append("density")
+    if rule not in rules:
         raise BadInput(
             f"rule {rule!r} cannot judge the actions of {task.name}; rules for "
-            f"{task.family} tasks: {', '.join(task.rules)}"
+            f"{task.family} tasks: {', '.join(rules)}"
         )
     try:
         check_threshold(rule, config.threshold)
@@ -118,7 +145,34 @@ def with_task_rule(config: SimulatedHumanConfig, task: Task) -> SimulatedHumanCo
         if config.rule is None:
             message += f" ({rule!r} is the default rule of {task.family} tasks)"
         raise BadInput(message) from None
+    if config.takeover_action == "sample" and not gaussian:
+        raise BadInput(
+            f"takeover_action 'sample' draws from a Gaussian expert; {task.name}'s own expert "
+            "is scripted: name one with expert: {checkpoint: PATH}, or use 'mean'"
+        )
+    if config.expert is not None:
+        task.make_advisor(checkpoint_path(config.expert))  # reads the file, checks its inputs
     return config.model_copy(update={"rule": rule})
+
+
+def checkpoint_path(expert: ExpertCheckpoint | None) -> Path | None:
+    return None if expert is None else Path(expert.checkpoint)
+
+
+def with_content_hash(config: SimulatedHumanConfig) -> SimulatedHumanConfig:
+    """The config with its expert file's SHA-256 written in (one it already pins must match)."""
+    if config.expert is None:
+        return config
+    path = Path(config.expert.checkpoint)
+    actual = file_hash(path)
+    pinned = config.expert.content_hash
+    if pinned is not None and pinned != actual:
+        raise BadInput(
+            f"expert checkpoint {path} has content hash {actual[:12]}, not the {pinned[:12]} "
+            "the suite pins"
+        )
+    expert = config.expert.model_copy(update={"content_hash": actual})
+    return config.model_copy(update={"expert": expert})
 
 
 HUMAN_STREAM = 1
@@ -132,9 +186,9 @@ class SimulatedHuman(Human[SimulatedHumanConfig]):
     Config = SimulatedHumanConfig
 
     def __init__(self, config: SimulatedHumanConfig, task: Task, seed: int):
-        self.config = config = with_task_rule(config, task)
+        self.config = config = on_task(config, task)
         self.rule = make_rule(task_rule(config.rule, task), config.threshold)
-        self.advisor = task.make_advisor()
+        self.advisor = task.make_advisor(checkpoint_path(config.expert))
         self.rng = np.random.default_rng([seed, HUMAN_STREAM])
         self.workload = 0.0
         self.mistakes = 0
@@ -143,8 +197,9 @@ class SimulatedHuman(Human[SimulatedHumanConfig]):
 
     @classmethod
     def resolve(cls, config: SimulatedHumanConfig, task: str) -> SimulatedHumanConfig:
-        """The config with the rule it uses on `task` written in (planning hashes it)."""
-        return with_task_rule(config, TASKS.get(task))
+        """The config as it runs on `task`, its expert file's hash written in (planning hashes
+        it)."""
+        return with_content_hash(on_task(config, TASKS.get(task)))
 
     @classmethod
     def simulated_specs(cls, spec: dict) -> list[tuple[tuple[str, ...], dict]]:
@@ -225,7 +280,7 @@ class SimulatedHuman(Human[SimulatedHumanConfig]):
 
     def _issue(self, advice: Advice) -> np.ndarray:
         if self.rng.random() >= self.epsilon_now:
-            return advice.action
+            return self._expert_action(advice)
         self.mistakes += 1
         tries = 1 if self.config.mistake == "noop" else self.config.mistake_tries
         for _ in range(tries):
@@ -234,6 +289,16 @@ class SimulatedHuman(Human[SimulatedHumanConfig]):
                 return mistake
         self.unrealised_mistakes += 1
         return mistake
+
+    def _expert_action(self, advice: Advice) -> np.ndarray:
+        """The expert's action, or with `takeover_action: sample` a draw from its Gaussian
+        (centred on that action, clipped to the action box)."""
+        if self.config.takeover_action == "mean":
+            return advice.action
+        if advice.std is None:
+            raise ValueError("takeover_action 'sample' needs an expert with a Gaussian policy")
+        draw = advice.action + advice.std * self.rng.standard_normal(advice.action.shape)
+        return np.clip(draw, -1.0, 1.0).astype(np.float32)
 
     def _draw_mistake(self, expert: np.ndarray) -> np.ndarray:
         kind = self.config.mistake

@@ -18,6 +18,8 @@ COLUMNS = {
     "ci_low": "CI low",
     "ci_high": "CI high",
     "mean_return": "return",
+    "train_success": "success with the human (train)",
+    "dependence": "dependence",
     "human_steps": "online human steps",
     "dataset_human_steps": "dataset human steps",
     "intervention_rate": "psi",
@@ -47,17 +49,21 @@ SHORT = {
     "runs": ("n", "finished runs"),
     "failed": ("fail", "failed runs (left out)"),
     "mean_return": ("return", "final evaluation return (mean)"),
+    "train_success": ("withH", "training episodes' success, the human in the loop (last interval)"),
+    "dependence": ("dep", "withH minus final success: what the agent still owes the human"),
     "wall_s": ("s/run", "wall seconds per run (mean)"),
 }
 """The terminal's headers (short, for 80 columns) and the legend printed below the table,
 in the order columns are dropped last to first when the console is too narrow."""
 
 SHOWN_WHERE_NONZERO = ("dataset_human_steps", "failed")
-SHOWN_WHERE_MEASURED = ("train_cost", "eval_cost")
+SHOWN_WHERE_MEASURED = ("train_cost", "eval_cost", "train_success", "dependence")
 """Columns shown only where some row has a non-zero value, or any measured value (a task
 with a safety cost may measure 0)."""
 
 MEANS = (
+    "train_success",
+    "dependence",
     "human_steps",
     "dataset_human_steps",
     "intervention_rate",

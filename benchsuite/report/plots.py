@@ -61,6 +61,7 @@ def write_plots(out: Path, runs: list[Run], report: dict) -> list[Path]:
         figures.probability_of_improvement(),
         figures.curve("success"),
         figures.curve("return"),
+        figures.success_with_the_human(),
         figures.success_vs_human_steps(),
         figures.human_share(),
         figures.pvp_diagnostics(),
@@ -219,6 +220,36 @@ class _Figures:
         labels = [label for label in self.labels if label in self.by_label(self.curved)]
         return self._save(figure, f"{metric}_curve.png", axes, labels)
 
+    def success_with_the_human(self) -> Path | None:
+        """Per task, the training episodes' success with the human in the loop (dashed) beside
+        the evaluation's success of the agent alone (solid): their gap is what the agent still
+        owes the human."""
+        assisted = [
+            r
+            for r in self.curved
+            if r.summary.intervention_rate is not None and "train_success" in read_curve(r.path)
+        ]
+        if not assisted:
+            return None
+        figure, axes = self._panels(len(self.tasks))
+        for ax, task in zip(axes, self.tasks, strict=True):
+            for label, runs in self.by_label([r for r in assisted if r.task == task]).items():
+                curves = [read_curve(run.path) for run in runs]
+                length = min(len(curve["env_steps"]) for curve in curves)
+                x = curves[0]["env_steps"][1:length]
+                for metric, style in (("success", "-"), ("train_success", "--")):
+                    values = np.array([curve[metric][1:length] for curve in curves])
+                    _band(ax, x, values, self.colors[label], style)
+            ax.set(title=task, xlabel="env steps", ylabel="success", ylim=(-0.02, 1.02))
+        labels = [label for label in self.labels if label in self.by_label(assisted)]
+        styles = [
+            plt.Line2D([], [], color="gray", linestyle="-", label="agent alone (evaluation)"),
+            plt.Line2D([], [], color="gray", linestyle="--", label="with the human (training)"),
+        ]
+        for ax in axes:
+            ax.legend(handles=styles, fontsize=7, loc="upper left")
+        return self._save(figure, "success_with_the_human.png", axes, labels)
+
     def success_vs_human_steps(self) -> Path | None:
         human_runs = [r for r in self.curved if r.summary.intervention_rate is not None]
         if not human_runs:
@@ -254,9 +285,7 @@ class _Figures:
                     continue
                 x = curves[0]["env_steps"][1:length]
                 values = np.array([curve["intervention_rate"][1:length] for curve in curves])
-                mean, low, high = _mean_band(values)
-                ax.plot(x, mean, marker="o", markersize=3, color=self.colors[label])
-                ax.fill_between(x, low, high, color=self.colors[label], alpha=0.15)
+                _band(ax, x, values, self.colors[label])
             ax.set(
                 title=task,
                 xlabel="env steps",
@@ -416,6 +445,13 @@ def _write_png(figure, path: Path) -> Path:
 def _color(index: int):
     palette = plt.get_cmap("tab10" if index < 10 else "tab20")
     return palette(index % 10 if index < 10 else index % 20)
+
+
+def _band(ax, x: np.ndarray, values: np.ndarray, color, linestyle: str = "-") -> None:
+    """The mean over rows (seeds) as a line with markers, its 95% band shaded."""
+    mean, low, high = _mean_band(values)
+    ax.plot(x, mean, marker="o", markersize=3, color=color, linestyle=linestyle)
+    ax.fill_between(x, low, high, color=color, alpha=0.15)
 
 
 def _mean_band(values: np.ndarray, seed: int = 0) -> tuple[np.ndarray, ...]:

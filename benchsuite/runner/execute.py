@@ -169,12 +169,15 @@ def run_summary(spec: dict, result) -> RunSummary:
         final_success=final.success,
         best_success=max(point.success for point in result.curve),
         final_return=final.mean_return,
+        train_success=final.train_success,
         train_cost=result.train_cost,
         eval_cost=final.cost,
         wall_s=result.wall_s,
         time_s=result.time_s,
         env_steps_per_s=result.env_steps / result.train_s if result.train_s else None,
     )
+    if result.compliance is not None and final.train_success is not None:
+        figures["dependence"] = final.train_success - final.success
     if result.compliance is not None:  # human effort: online, a recorded human's dataset
         figures["dataset_human_steps"] = result.dataset_human_steps
         figures["total_human_steps"] = result.compliance["human_steps"] + result.dataset_human_steps

@@ -14,6 +14,7 @@ Contract of the envs a task makes:
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -46,6 +47,8 @@ class Task(ABC):
     default_rule: str = "gap_linf"
     """The rule of a simulated human that names none."""
     has_cost: bool = False
+    gaussian_expert: bool = False
+    """Whether the task's own expert is a Gaussian policy (its advice has a std)."""
 
     @abstractmethod
     def make_env(self, seed: int, horizon: int | None = None) -> gym.Env:
@@ -66,10 +69,28 @@ class Task(ABC):
         says so."""
         raise BadInput(f"task {self.name} ({self.family}) cannot render frames for a video")
 
-    def make_advisor(self) -> Advisor:
-        """The expert as the simulated human consults it (a Gaussian expert overrides this)."""
+    def make_advisor(self, checkpoint: Path | None = None) -> Advisor:
+        """The expert as the simulated human consults it: the task's own (a Gaussian expert
+        overrides this), or the Gaussian policy of an SB3 PPO file (tasks/checkpoint.py)."""
+        if checkpoint is not None:
+            from benchsuite.tasks.checkpoint import read_policy  # it builds on Advice, here
+
+            policy = read_policy(Path(checkpoint))
+            view = self.observation_view(policy.inputs, checkpoint)
+            return lambda obs: policy.advise(view(obs))
         expert = self.make_expert()
         return lambda obs: Advice(expert(obs))
+
+    def observation_view(self, size: int, checkpoint: Path) -> Callable[[np.ndarray], np.ndarray]:
+        """The `size` values of an observation that an expert trained on `size` inputs reads
+        (a task whose envs had other observation layouts maps them here)."""
+        observed = self.make_env(0).observation_space.shape
+        if observed != (size,):
+            raise BadInput(
+                f"expert checkpoint {checkpoint} reads {size} observation values; "
+                f"{self.name} observes {observed}"
+            )
+        return lambda obs: obs
 
     def unavailable(self) -> str | None:
         """Why the task cannot run here (a missing optional dependency), or None."""

@@ -18,7 +18,10 @@ The task registers without MetaDrive installed; using it without the extra is ba
 
 import importlib.metadata
 import sys
+from collections.abc import Callable
+from pathlib import Path
 
+import numpy as np
 from packaging.specifiers import SpecifierSet
 from packaging.version import Version
 
@@ -40,6 +43,7 @@ class MetaDriveTask(Task):
     rules = ("density", "gap_linf", "gap_l2")
     default_rule = "density"
     has_cost = True
+    gaussian_expert = True
 
     def __init__(self, name: str, traffic_density: float):
         self.name = name
@@ -77,11 +81,27 @@ class MetaDriveTask(Task):
             raise BadInput(f"{self.name} has {MAX_EVAL_SCENARIOS} evaluation scenarios, not {n}")
         return list(range(EVAL_START, EVAL_START + n))
 
-    def make_advisor(self) -> Advisor:
+    def make_advisor(self, checkpoint: Path | None = None) -> Advisor:
         self._require()
+        if checkpoint is not None:
+            return super().make_advisor(checkpoint)
         from benchsuite.tasks.metadrive.expert import advise
 
         return advise
+
+    def observation_view(self, size: int, checkpoint: Path) -> Callable[[np.ndarray], np.ndarray]:
+        """275 values as they are; 259 for an expert trained without the nearest vehicles
+        (MetaDrive's default lidar, PVP4Real's env): the ego state and the lidar beams."""
+        from benchsuite.tasks.metadrive.env import OBSERVATION_SIZE, WITHOUT_VEHICLES
+
+        if size == OBSERVATION_SIZE:
+            return lambda obs: obs
+        if size == len(WITHOUT_VEHICLES):
+            return lambda obs: np.asarray(obs)[WITHOUT_VEHICLES]
+        raise BadInput(
+            f"expert checkpoint {checkpoint} reads {size} observation values; {self.name} "
+            f"gives {OBSERVATION_SIZE}, or {len(WITHOUT_VEHICLES)} without the nearest vehicles"
+        )
 
     def make_expert(self) -> Expert:
         advisor = self.make_advisor()

@@ -22,7 +22,10 @@ import numpy as np
 from benchsuite.tasks.metadrive import simulator
 
 OBSERVATION_SIZE = 275
-"""19 ego-state and navigation values, 240 lidar beams, 4 nearest vehicles x 4 values."""
+"""19 ego-state and navigation values, 4 nearest vehicles x 4 values, 240 lidar beams (in that
+order: MetaDrive's LidarStateObservation)."""
+WITHOUT_VEHICLES = np.r_[0:19, 35:OBSERVATION_SIZE]
+"""The 259 values of the observation with MetaDrive's default lidar (no nearest vehicles)."""
 ANSWER_TIMEOUT_S = 300  # a start (about 3 s) or a step (milliseconds); longer means stuck
 
 
