@@ -26,6 +26,8 @@ class Episode:
     length: int
     steps_to_success: int | None  # first step (1-based) at which the task was solved
     cost: float = 0.0  # the task's safety cost over the episode (0 for a task without one)
+    route_completion: float | None = None  # the share of the route driven at the end, where
+    # the task reports it (`info["route_completion"]`, MetaDrive's)
 
 
 def run_episode(
@@ -45,7 +47,8 @@ def run_episode(
         if first_success is None and info["is_success"]:
             first_success = steps
         done = terminated or truncated or (until_success and first_success is not None)
-    return Episode(first_success is not None, total, steps, first_success, cost)
+    route = info.get("route_completion")
+    return Episode(first_success is not None, total, steps, first_success, cost, route)
 
 
 def evaluate(

@@ -21,6 +21,9 @@ def test_experts_json():
         # Both experts solve their tasks (the simulated human's own skill).
         assert report["success_rate"] == 1.0
         assert 1 <= report["mean_steps_to_success"] <= 500
+        # Meta-World has no safety cost and no route; its scripted experts have no Gaussian.
+        assert report["mean_cost"] is None and report["route_completion"] is None
+        assert report["std_quantiles"] is None and report["expert"] == "the task's"
 
 
 def test_list_json():

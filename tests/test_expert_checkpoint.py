@@ -2,6 +2,7 @@
 read as SB3 computes it, its density test and its drawn takeover action against a hand
 computation, and bad files and settings as clear errors."""
 
+import json
 import math
 
 import gymnasium as gym
@@ -124,18 +125,47 @@ def test_the_density_driver_takes_over_exactly_below_the_threshold(reach_checkpo
     assert 0.1 < np.mean(takeovers) < 0.9  # both sides of the threshold were tested
 
 
+def test_a_std_floor_makes_a_sure_expert_s_driver_more_tolerant_as_written_out(tmp_path):
+    path = tmp_path / "sure.zip"
+    model = _checkpoint(path, 39, 4, log_std_init=-3.0)  # std 0.05
+    floor = [0.3]
+    config = SimulatedHumanConfig(rule="density", expert={"checkpoint": str(path)})
+    strict = SimulatedHuman(config, REACH, seed=0)
+    tolerant = SimulatedHuman(config.model_copy(update={"std_floor": floor}), REACH, seed=0)
+    rng = np.random.default_rng(3)
+    looser = 0
+    for _ in range(200):
+        obs = rng.random(39)
+        mean, std = _sb3_gaussian(model, obs)
+        proposal = np.clip(mean + rng.normal(0.0, 0.2, 4), -1, 1).astype(np.float32)
+        floored = _density(proposal, np.clip(mean, -1, 1), np.maximum(std, floor)) < 0.05
+        assert tolerant.violates(obs, proposal) == floored
+        looser += strict.violates(obs, proposal) and not floored
+    assert looser > 50
+
+
+def test_a_std_floor_needs_a_gaussian_expert():
+    with pytest.raises(BadInput, match="std_floor floors a Gaussian expert's std"):
+        SimulatedHuman(SimulatedHumanConfig(std_floor=[0.1]), REACH, seed=0)
+
+
+@pytest.mark.parametrize("std_floor", [None, [0.8]])
 def test_the_drawn_takeover_action_comes_from_the_expert_s_gaussian_and_the_run_s_seed(
-    reach_checkpoint,
+    reach_checkpoint, std_floor
 ):
     path, model = reach_checkpoint
     config = SimulatedHumanConfig(
-        rule="density", expert={"checkpoint": str(path)}, takeover_action="sample"
+        rule="density",
+        expert={"checkpoint": str(path)},
+        takeover_action="sample",
+        std_floor=std_floor,
     )
     seed = 7
     human = SimulatedHuman(config, REACH, seed=seed)
     draws = np.random.default_rng([seed, HUMAN_STREAM])
     obs = np.full(39, 0.5)
     mean, std = _sb3_gaussian(model, obs)
+    std = std if std_floor is None else np.maximum(std, std_floor)  # the floored Gaussian
     far = -np.sign(mean).astype(np.float32)  # a density far below 0.05
     for _ in range(3):
         draws.random()  # the decision to step in (kappa 0: it always does)
@@ -191,3 +221,20 @@ def test_a_missing_expert_file_is_a_located_error_of_the_suite(tmp_path):
     assert "humans.driver: expert checkpoint nowhere.zip: not a Stable-Baselines3 PPO file" in (
         flat(done.stderr)
     )
+
+
+def test_experts_measures_a_checkpoint_acting_with_draws_and_its_std(reach_checkpoint):
+    path, model = reach_checkpoint
+    done = run_cli(
+        "experts", "--tasks", "reach-v3", "--episodes", "2", "--checkpoint", str(path),
+        "--action", "sample", "--horizon", "20", "--json",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    (report,) = json.loads(done.stdout)
+    assert report["expert"] == str(path) and report["action"] == "sample"
+    assert report["mean_steps"] == 20 and 0.0 <= report["success_rate"] <= 1.0
+    _, std = _sb3_gaussian(model, np.zeros(39))  # state-independent: every quantile is it
+    np.testing.assert_allclose(np.array(report["std_quantiles"]), np.repeat(std[:, None], 3, 1))
+    scripted = run_cli("experts", "--tasks", "reach-v3", "--episodes", "1", "--action", "sample")
+    assert scripted.returncode == 2 and "Traceback" not in scripted.stderr
+    assert "reach-v3's own expert is scripted" in flat(scripted.stderr)

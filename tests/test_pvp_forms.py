@@ -67,8 +67,9 @@ def _batch() -> dict[str, torch.Tensor]:
     return {key: torch.tensor(value, dtype=torch.float32) for key, value in columns.items()}
 
 
-def _built(form: str, bc_coef: float | None = None) -> PVP:
+def _built(form: str, bc_coef: float | None = None, q_coef: float = 1.0) -> PVP:
     config = PVPConfig(
+        q_coef=q_coef,
         form=form,
         hidden=[HIDDEN],
         target_noise=0.0,
@@ -111,7 +112,7 @@ def _actor_of(policy) -> nn.Sequential:
     return actor
 
 
-def _transcribed(algo: PVP, form: str, bc_loss_weight: float):
+def _transcribed(algo: PVP, form: str, bc_loss_weight: float, only_bc_loss: bool = False):
     """(critic loss, actor loss, critic modules, actor module) computed as the source does."""
     b = _batch()
     critics, actor = _critics_of(algo.critic), _actor_of(algo.actor)
@@ -166,7 +167,7 @@ def _transcribed(algo: PVP, form: str, bc_loss_weight: float):
     if bc_loss_weight:
         bc_loss = F.mse_loss(actions_behavior, new_action, reduction="none").mean(axis=-1)
         masked = (interventions.flatten() * bc_loss).sum() / (interventions.flatten().sum() + 1e-5)
-        actor_loss = actor_loss + masked * bc_loss_weight
+        actor_loss = masked if only_bc_loss else actor_loss + masked * bc_loss_weight
     return critic_loss, actor_loss, critics, actor
 
 
@@ -209,6 +210,20 @@ def test_each_form_computes_its_source_losses_and_gradients(form, bc_coef):
     actor_loss.backward()
     for mine, theirs in zip(algo.actor.parameters(), actor.parameters(), strict=True):
         _close(mine.grad, theirs.grad)
+
+
+def test_q_coef_0_is_pvp4real_s_only_bc_loss_its_hg_dagger_and_bc():
+    algo = _built("pvp4real", q_coef=0.0)
+    _, actor_loss, _, actor = _transcribed(algo, "pvp4real", 1.0, only_bc_loss=True)
+    ours, bc = algo.actor_loss(_batch(), weights=None)
+    _close(ours, actor_loss)
+    _close(ours, bc)
+    ours.backward()
+    actor_loss.backward()
+    for mine, theirs in zip(algo.actor.parameters(), actor.parameters(), strict=True):
+        _close(mine.grad, theirs.grad)
+    with pytest.raises(ValueError, match="nothing to learn from"):
+        PVPConfig(form="paper", q_coef=0.0)
 
 
 def test_the_forms_defaults_are_their_sources():

@@ -369,3 +369,13 @@ def test_an_interrupted_command_ends_every_process_it_started(tmp_path, how):
     assert not list((results / "t").glob("*/summary.json"))  # the runs in flight stay pending
     again = run_cli("run", str(path), "--results", str(results), "--dry-run")
     assert "4 runs, 4 to run" in " ".join(again.stdout.split()), again.stdout
+
+
+@pytest.mark.parametrize("name", ["bench", "imitation-refits", "pvp-forms", "metadrive"])
+def test_the_committed_runs_are_the_shipped_suites_runs_after_new_options(name):
+    """An option added to a config joins the run's hash only where a suite sets it
+    (Field(exclude_if=...)): the committed baselines stay the runs their suites plan."""
+    root = Path(__file__).resolve().parents[1]
+    suite = load_suite(root / "suites" / f"{name}.yaml")
+    committed = {path.name for path in (root / "baselines" / name).iterdir() if path.is_dir()}
+    assert {run.run_id for run in plan(suite)} <= committed

@@ -18,8 +18,8 @@ min_j Q'_j(s', clip(pi'(s') + clip(N(0, 0.2), +-0.5), +-1)), PV_j = (Q_j(s, a_b)
                actor's masked BC term sum[I ||pi(s) - a_b||^2 / dim(a)] / (sum[I] + 1e-5)
 
     critic = sum_j (td + proxy_coef * proxy)
-    actor  = -mean Q_1(s, pi(s)) + bc_coef * masked BC, every `policy_delay` update attempts,
-             then Polyak (tau) targets
+    actor  = -q_coef * mean Q_1(s, pi(s)) + bc_coef * masked BC, every `policy_delay` update
+             attempts, then Polyak (tau) targets (q_coef 1; 0 is PVP4Real's only_bc_loss)
 
 `bc_coef` defaults to the form's (1.0 for pvp4real, its launch line's `bc_loss_weight`; 0 for
 the others, whose sources have no BC term); set on another form it adds PVP4Real's term over
@@ -86,6 +86,13 @@ class PVPConfig(AlgorithmConfig):
         ge=0.0,
         description="weight of the actor's masked BC term (default: the form's, 1.0 for pvp4real)",
     )
+    q_coef: float = Field(
+        1.0,
+        ge=0.0,
+        exclude_if=lambda value: value == 1.0,  # a run that keeps it keeps its id
+        description="weight of -Q_1(s, pi(s)) in the actor's loss (0: the masked BC term alone, "
+        "PVP4Real's only_bc_loss, which its scripts run as HG-DAgger and BC)",
+    )
     log_every: int = Field(100, ge=1, description="updates per row of the training log")
 
     @property
@@ -96,6 +103,8 @@ class PVPConfig(AlgorithmConfig):
     def _form_defaults(self):
         if self.bc_coef is None:
             self.bc_coef = FORM_BC_COEF[self.form]
+        if self.q_coef == 0.0 and self.bc_coef == 0.0:
+            raise ValueError("q_coef 0 with bc_coef 0 leaves the actor nothing to learn from")
         return self
 
 
@@ -331,7 +340,7 @@ class PVP(Algorithm):
         cfg = self.config
         pre_tanh = self.actor[:-1](batch["obs"])
         actions = torch.tanh(pre_tanh)
-        loss = -self.critic.q1(batch["obs"], actions).mean()
+        loss = -cfg.q_coef * self.critic.q1(batch["obs"], actions).mean() if cfg.q_coef else 0.0
         if cfg.action_reg:
             loss = loss + cfg.action_reg * (pre_tanh**2).mean()
         if not cfg.bc_coef:

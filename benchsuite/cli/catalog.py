@@ -4,6 +4,7 @@
 import argparse
 import json
 import typing
+from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel
@@ -16,7 +17,7 @@ from benchsuite.cli.flags import (
     positive_int,
 )
 from benchsuite.cli.render import console
-from benchsuite.errors import BadInput, UnknownName
+from benchsuite.errors import UnknownName
 from benchsuite.registry import ALGORITHMS, HUMANS, TASKS
 
 REGISTRIES = (ALGORITHMS, HUMANS, TASKS)
@@ -153,35 +154,53 @@ def installed_tasks() -> list:
 def cmd_experts(args: argparse.Namespace) -> int:
     from benchsuite.experts import measure_expert
 
-    if args.episodes < 1:
-        raise BadInput(f"--episodes must be at least 1, got {args.episodes}")
     tasks = [TASKS.get(name) for name in args.tasks] if args.tasks else installed_tasks()
     reports = []
     with console.status("measuring experts") as status:
         for task in tasks:
             status.update(f"measuring the expert on {task.name}")
-            reports.append(measure_expert(task, args.episodes, args.horizon))
+            reports.append(
+                measure_expert(
+                    task, args.episodes, args.horizon, args.checkpoint, args.action, args.seed
+                )
+            )
     if args.json:
         print(json.dumps([r.as_dict() for r in reports], indent=2))
         return 0
-    table = Table(title=f"scripted experts, {args.episodes} fixed evaluation goals per task")
-    for column in ("task", "success", "steps to success (mean / max)", "return", "steps/s"):
-        table.add_column(column, justify="left" if column == "task" else "right")
-    for r in reports:
-        steps = (
+    expert = "scripted experts" if args.checkpoint is None else f"expert {args.checkpoint}"
+    table = Table(
+        title=f"{expert} ({args.action} action), {args.episodes} fixed evaluation goals per task"
+    )
+    columns = {
+        "task": lambda r: r.task,
+        "success": lambda r: f"{r.success_rate:.2f}",
+        "steps to success (mean / max)": lambda r: (
             "-"
             if r.mean_steps_to_success is None
-            else (f"{r.mean_steps_to_success:.0f} / {r.max_steps_to_success}")
-        )
+            else f"{r.mean_steps_to_success:.0f} / {r.max_steps_to_success}"
+        ),
+        "steps": lambda r: f"{r.mean_steps:.0f}",
+        "return": lambda r: f"{r.mean_return:.0f}",
+        "cost": lambda r: "-" if r.mean_cost is None else f"{r.mean_cost:.1f}",
+        "route": lambda r: "-" if r.route_completion is None else f"{r.route_completion:.2f}",
+        "std 10/50/90%": lambda r: (
+            "-"
+            if r.std_quantiles is None
+            else "; ".join("/".join(f"{q:.3f}" for q in dim) for dim in r.std_quantiles)
+        ),
+        "steps/s": lambda r: f"{r.steps_per_s:.0f}",
+    }
+    measured = {
+        "cost": any(r.mean_cost is not None for r in reports),
+        "route": any(r.route_completion is not None for r in reports),
+        "std 10/50/90%": any(r.std_quantiles is not None for r in reports),
+    }
+    shown = [name for name in columns if measured.get(name, True)]
+    for column in shown:
+        table.add_column(column, justify="left" if column == "task" else "right")
+    for r in reports:
         style = None if r.success_rate >= 0.9 else "yellow"
-        table.add_row(
-            r.task,
-            f"{r.success_rate:.2f}",
-            steps,
-            f"{r.mean_return:.0f}",
-            f"{r.steps_per_s:.0f}",
-            style=style,
-        )
+        table.add_row(*(columns[name](r) for name in shown), style=style)
     console.print(table)
     return 0
 
@@ -198,11 +217,25 @@ def add_list(commands) -> None:
 
 def add_experts(commands) -> None:
     """`benchsuite experts`."""
-    experts = command(commands, "experts", "measure each task's scripted expert")
+    experts = command(commands, "experts", "measure each task's expert alone")
     experts.add_argument("--tasks", nargs="+", metavar="TASK", help="default: all tasks")
     experts.add_argument(
         "--episodes", type=positive_int, default=10, help="episodes per task, one per fixed goal"
     )
+    experts.add_argument(
+        "--checkpoint",
+        type=Path,
+        metavar="PATH",
+        help="an SB3 PPO file as the expert (a simulated human's expert: {checkpoint: PATH}); "
+        "default: each task's own",
+    )
+    experts.add_argument(
+        "--action",
+        choices=("mean", "sample"),
+        default="mean",
+        help="act with the expert's action, or a draw from its Gaussian (default: mean)",
+    )
+    experts.add_argument("--seed", type=int, default=0, help="the draws' seed (default: 0)")
     horizon_flag(experts)
     json_flag(experts)
     experts.set_defaults(handler=cmd_experts)

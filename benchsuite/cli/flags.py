@@ -138,6 +138,8 @@ def human_flags(parser: argparse.ArgumentParser) -> None:
             options = {"choices": typing.get_args(kind)}
         elif kind in (int, float):
             options = {"type": kind}
+        elif typing.get_origin(kind) is list:  # of numbers: --std-floor 0.1 0.4
+            options = {"type": typing.get_args(kind)[0], "nargs": "+"}
         else:  # a nested config, given as a YAML mapping
             options = {"type": _mapping_argument, "metavar": "MAPPING"}
         default = field.get_default(call_default_factory=True)

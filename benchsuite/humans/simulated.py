@@ -22,6 +22,7 @@ falls by `recovery` per agent-controlled step; the human then errs and misses at
     kappa_t = kappa + (1 - kappa) * kappa_gain * L
 """
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Literal
 
@@ -32,7 +33,7 @@ from benchsuite.errors import BadInput
 from benchsuite.humans.base import Human, HumanStep
 from benchsuite.humans.rules import make_rule
 from benchsuite.registry import HUMANS, TASKS
-from benchsuite.tasks import Advice, Task
+from benchsuite.tasks import Advice, Advisor, Task
 from benchsuite.tasks.checkpoint import file_hash
 
 
@@ -71,13 +72,22 @@ class SimulatedHumanConfig(BaseModel):
         None, description="the intention rule C; None: the task's (direction on Meta-World)"
     )
     threshold: float | None = Field(None, description="the rule's threshold; None: its default")
+    std_floor: list[float] | None = Field(
+        None,
+        min_length=1,
+        exclude_if=lambda value: value is None,
+        description="a floor on a Gaussian expert's std, per action dimension (one value: "
+        "all), for the density rule and the drawn takeover action; None: the expert's own",
+    )
     expert: ExpertCheckpoint | None = Field(
         None,
+        exclude_if=lambda value: value is None,  # a run that uses none keeps its id
         description="the expert the human consults, {checkpoint: PATH}: an SB3 PPO policy; "
         "None: the task's own",
     )
     takeover_action: Literal["mean", "sample"] = Field(
         "mean",
+        exclude_if=lambda value: value == "mean",
         description="what the human issues in control: the expert's action (its Gaussian's "
         "mean), or a draw from that Gaussian (PVP4Real's driver)",
     )
@@ -145,6 +155,14 @@ def on_task(config: SimulatedHumanConfig, task: Task) -> SimulatedHumanConfig:
         if config.rule is None:
             message += f" ({rule!r} is the default rule of {task.family} tasks)"
         raise BadInput(message) from None
+    if config.std_floor is not None:
+        if not gaussian:
+            raise BadInput(
+                f"std_floor floors a Gaussian expert's std; {task.name}'s own expert is "
+                "scripted: name one with expert: {checkpoint: PATH}"
+            )
+        if min(config.std_floor) <= 0.0:
+            raise BadInput(f"std_floor holds stds > 0, got {config.std_floor}")
     if config.takeover_action == "sample" and not gaussian:
         raise BadInput(
             f"takeover_action 'sample' draws from a Gaussian expert; {task.name}'s own expert "
@@ -175,6 +193,21 @@ def with_content_hash(config: SimulatedHumanConfig) -> SimulatedHumanConfig:
     return config.model_copy(update={"expert": expert})
 
 
+def floored(advisor: Advisor, std_floor: list[float] | None) -> Advisor:
+    """The advisor with its Gaussian's std raised to `std_floor` (None: as it is)."""
+    if std_floor is None:
+        return advisor
+    floor = np.asarray(std_floor, dtype=np.float64)
+
+    def advise(obs: np.ndarray) -> Advice:
+        advice = advisor(obs)
+        if advice.std is None:
+            raise ValueError("std_floor needs an expert with a Gaussian policy")
+        return replace(advice, std=np.maximum(advice.std, floor))
+
+    return advise
+
+
 HUMAN_STREAM = 1
 """The human's draws come from their own stream of the run's seed, apart from the learner's."""
 
@@ -188,7 +221,7 @@ class SimulatedHuman(Human[SimulatedHumanConfig]):
     def __init__(self, config: SimulatedHumanConfig, task: Task, seed: int):
         self.config = config = on_task(config, task)
         self.rule = make_rule(task_rule(config.rule, task), config.threshold)
-        self.advisor = task.make_advisor(checkpoint_path(config.expert))
+        self.advisor = floored(task.make_advisor(checkpoint_path(config.expert)), config.std_floor)
         self.rng = np.random.default_rng([seed, HUMAN_STREAM])
         self.workload = 0.0
         self.mistakes = 0
