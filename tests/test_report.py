@@ -218,3 +218,40 @@ def test_cost_columns_appear_only_where_a_run_has_a_safety_cost(results):
     lines = (folder / "report" / "report.md").read_text().splitlines()
     header = next(line for line in lines if line.startswith("| algorithm"))
     assert "| cost (train) | cost (eval) |" in header
+
+
+def test_a_reference_folder_sits_beside_the_runs_with_an_exact_unpaired_test(tmp_path):
+    import itertools
+    from pathlib import Path
+
+    from benchsuite.report.make import make_report
+
+    reference = tmp_path / "reference"
+    reference.mkdir()
+    (reference / "README.md").write_text("# Another code\n\nWhere it ran.\n")
+    finals = {0: 1.0, 1: 0.8, 2: 0.9}
+    for seed, final in finals.items():
+        (reference / f"seed{seed}.csv").write_text(
+            "env_steps,success,intervention_rate,train_success\n"
+            f"5000,0.2,0.4,\n10000,0.5,0.1,\n15000,0.6,0.05,\n20000,0.7,0.03,\n"
+            f"25000,{final},0.02,0.9\n"
+        )
+    results = Path(__file__).resolve().parents[1] / "baselines" / "metadrive"
+    written = make_report(results, vs=["pvp"], out=tmp_path / "out", plots=False,
+                          reference=reference)  # fmt: skip
+    comparison = written.report["reference"]
+    assert comparison["name"] == "Another code" and comparison["env_steps"][0] == 5000
+    assert comparison["reference"]["success_at"] == pytest.approx([0.2, 0.5, 0.6, 0.7, 0.9])
+    theirs = list(finals.values())
+    for row in comparison["rows"]:
+        ours = row["final"]
+        pooled, observed = ours + theirs, np.mean(ours) - np.mean(theirs)
+        splits = [
+            np.mean([pooled[i] for i in chosen])
+            - np.mean([pooled[i] for i in range(len(pooled)) if i not in chosen])
+            for chosen in itertools.combinations(range(len(pooled)), len(ours))
+        ]
+        as_extreme = np.mean([abs(d) >= abs(observed) - 1e-12 for d in splits])
+        assert row["p_value"] == pytest.approx(as_extreme)
+    assert "## Reference: Another code" in written.markdown
+    assert "| code | seeds | success at 5,000 |" in written.markdown

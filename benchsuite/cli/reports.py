@@ -35,6 +35,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         Path(args.baseline) if args.baseline else None,
         Path(args.out) if args.out else None,
         plots=not args.no_plots,
+        reference=Path(args.reference) if args.reference else None,
         drawing=console.status,
     )
     report, out, plots = written.report, written.out, written.plots
@@ -82,6 +83,12 @@ def add_report(commands) -> None:
         "--baseline",
         metavar="DIR",
         help="a baseline results folder: its intervals beside the new ones",
+    )
+    report.add_argument(
+        "--reference",
+        metavar="DIR",
+        help="another code's runs of the experiment (README.md and seedN.csv curves): its "
+        "curve and final success beside each algorithm's, with an unpaired exact test",
     )
     report.add_argument(
         "--out",

@@ -267,6 +267,8 @@ def to_markdown(report: dict, plots: list[str]) -> str:
             + "; ".join(describe_execution(execution) for execution in report["executions"])
             + ".\n"
         )
+    if report.get("reference"):
+        text += describe_reference(report["reference"])
     text += "\n## Final success per task\n\n"
     text += "Mean over the seeds, and each seed's value in seed order.\n\n"
     text += _task_table(report["per_task"], _success_cell)
@@ -278,6 +280,47 @@ def to_markdown(report: dict, plots: list[str]) -> str:
         text += _task_table(report["human_share"], _share_cell)
     text += "\n" + "".join(f"![{Path(p).stem}]({p})\n" for p in plots)
     return text
+
+
+def describe_reference(comparison: dict) -> str:
+    """The section of another code's runs: each side's mean success at the reference's
+    evaluation points, its final success per seed with a 95% t interval, and the p of the
+    exact unpaired test against the reference."""
+    text = (
+        f"\n## Reference: {comparison['name']}\n\n"
+        f"From `{comparison['folder']}` (its README.md has the provenance). Final success: "
+        "the mean over seeds and its 95% Student-t interval; p: the exact unpaired "
+        "permutation test of the final success against the reference's, two-sided. Above "
+        "0.05 the two cannot be told apart at these seeds.\n\n"
+    )
+    steps = [f"success at {step:,}" for step in comparison["env_steps"]]
+    header = ["code", "seeds", *steps, "final per seed", "final [95% t]", "p", "psi", "withH"]
+    lines = []
+    for row in [comparison["reference"], *comparison["rows"]]:
+        at = ["-" if value is None else f"{value:.2f}" for value in row["success_at"]]
+        p_value = row.get("p_value")
+        lines.append(
+            [
+                row["name"],
+                ", ".join(map(str, row["seeds"])),
+                *at,
+                ", ".join(f"{value:.1f}" for value in row["final"]),
+                f"{row['final_mean']:.2f}"
+                + (
+                    ""
+                    if row["final_low"] is None
+                    else f" [{row['final_low']:.2f}, {row['final_high']:.2f}]"
+                ),
+                "-" if p_value is None else f"{p_value:.2f}",
+                "-" if row["intervention_rate"] is None else f"{row['intervention_rate']:.3f}",
+                "-" if row["train_success"] is None else f"{row['train_success']:.2f}",
+            ]
+        )
+    legend = (
+        "\npsi: the human's share of the steps in the last interval; withH: the training "
+        "episodes' success with the human in the loop, last interval.\n"
+    )
+    return text + _table(header, lines) + legend
 
 
 def _header(key: str, report: dict) -> str:

@@ -12,6 +12,7 @@ from benchsuite.report.comparisons import design
 from benchsuite.report.document import build_report, default_out, to_markdown
 from benchsuite.report.leaderboard import leaderboard
 from benchsuite.report.logs import read_executions, read_rounds
+from benchsuite.report.reference import compare_to_reference, read_reference
 from benchsuite.report.runs import choose_runs, load_runs
 
 
@@ -34,21 +35,26 @@ def make_report(
     out: Path | None = None,
     plots: bool = True,
     drawing: Callable[[str], AbstractContextManager] = lambda text: nullcontext(),
+    reference: Path | None = None,
 ) -> Written:
     """The report of the runs in `results` (those `suite` plans, or the newest config of each
     label with `latest`), comparing every other algorithm with each of `vs` (default: the
-    suite's decide:), a `baseline` folder's intervals beside; written to `out` (default:
-    document.default_out). `drawing` wraps the drawing of the plots (a progress display)."""
+    suite's decide:), a `baseline` folder's intervals beside, another code's runs of the
+    experiment (a `reference` folder, report/reference.py) beside; written to `out`
+    (default: document.default_out). `drawing` wraps the drawing of the plots (a progress
+    display)."""
     runs, notes = choose_runs(results, suite, latest)
     rounds = read_rounds(results)
     algorithms = sorted({run.summary.algorithm for run in runs})
     planned = design(list(vs), suite, rounds, algorithms)
-    reference = None
+    baseline_rows = None
     if baseline:
-        reference = leaderboard([run.summary for run in load_runs(baseline)])
+        baseline_rows = leaderboard([run.summary for run in load_runs(baseline)])
     report = build_report(
-        results, runs, planned, rounds, reference, notes, read_executions(results)
+        results, runs, planned, rounds, baseline_rows, notes, read_executions(results)
     )
+    if reference:
+        report["reference"] = compare_to_reference(read_reference(reference), runs)
     out = out or default_out(results)
     drawn = []
     if plots:

@@ -1,0 +1,147 @@
+"""Another code's runs of the same experiment beside a results folder's (`report --reference
+DIR`): the literature's own curves, reproduced or not.
+
+A reference folder holds `README.md` (its provenance; the first `# ` heading names it) and one
+curve file per seed, `seedN.csv`, with the columns of curve.csv that it has: at least
+`env_steps` and `success`, and optionally `intervention_rate` and `train_success`.
+
+Each side's final success gets its mean and a 95% Student-t interval over its seeds. The two
+sides are not paired (each code draws its own seeds), so their difference is tested by the
+exact permutation test of the two samples (scipy.stats.permutation_test, every split of the
+seeds), two-sided.
+"""
+
+import csv
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from benchsuite.errors import BadInput
+from benchsuite.files import read_curve
+from benchsuite.report.runs import Run
+
+SEED_FILE = re.compile(r"^seed(\d+)\.csv$")
+LEVEL = 0.95
+
+
+def read_reference(folder: Path) -> dict:
+    """{name, folder, curves: {seed: {column: array}}} of a reference folder."""
+    readme = folder / "README.md"
+    if not readme.is_file():
+        raise BadInput(f"reference {folder}: no README.md (its provenance)")
+    titles = [line[2:].strip() for line in readme.read_text().splitlines() if line.startswith("# ")]
+    curves = {}
+    for path in sorted(folder.glob("seed*.csv")):
+        match = SEED_FILE.match(path.name)
+        if match:
+            curves[int(match.group(1))] = _columns(path)
+    if not curves:
+        raise BadInput(f"reference {folder}: no seedN.csv curve files")
+    for seed, curve in curves.items():
+        if not {"env_steps", "success"} <= curve.keys():
+            raise BadInput(f"reference {folder}/seed{seed}.csv: needs env_steps and success")
+    return {"name": titles[0] if titles else folder.name, "folder": str(folder), "curves": curves}
+
+
+def _columns(path: Path) -> dict[str, np.ndarray]:
+    rows = list(csv.DictReader(path.open()))
+    return {
+        key: np.array([float(row[key]) if row[key] != "" else math.nan for row in rows])
+        for key in rows[0]
+    }
+
+
+def mean_interval(values: np.ndarray) -> tuple[float, float | None, float | None]:
+    """The mean and its 95% Student-t interval, clipped to [0, 1] (one value: no interval)."""
+    mean = float(np.mean(values))
+    if len(values) < 2:
+        return mean, None, None
+    half = stats.t.ppf(0.5 + LEVEL / 2, len(values) - 1) * stats.sem(values)
+    return mean, max(0.0, mean - half), min(1.0, mean + half)
+
+
+def unpaired_p(x: np.ndarray, y: np.ndarray) -> float | None:
+    """The two-sided exact permutation p of the difference of the means of x and y (None
+    with fewer than 2 values on a side)."""
+    if min(len(x), len(y)) < 2:
+        return None
+    result = stats.permutation_test(
+        (x, y),
+        lambda a, b: np.mean(a) - np.mean(b),
+        permutation_type="independent",
+        n_resamples=math.inf,
+        alternative="two-sided",
+    )
+    return float(result.pvalue)
+
+
+def _side(name: str, curves: list[dict[str, np.ndarray]], seeds: list[int], steps) -> dict:
+    """One row: the mean success at each of `steps` (None where a curve lacks it) and the
+    final figures (each curve's last point)."""
+    final = np.array([curve["success"][-1] for curve in curves])
+    mean, low, high = mean_interval(final)
+
+    def at(curve: dict[str, np.ndarray], step: int) -> float | None:
+        hits = np.flatnonzero(curve["env_steps"] == step)
+        return float(curve["success"][hits[0]]) if len(hits) else None
+
+    def last(column: str) -> float | None:
+        values = [float(c[column][-1]) for c in curves if column in c]
+        values = [value for value in values if not math.isnan(value)]
+        return float(np.mean(values)) if values else None
+
+    success_at = []
+    for step in steps:
+        values = [at(curve, step) for curve in curves]
+        found = [value for value in values if value is not None]
+        success_at.append(float(np.mean(found)) if len(found) == len(values) else None)
+    return {
+        "name": name,
+        "seeds": seeds,
+        "success_at": success_at,
+        "final": final.tolist(),
+        "final_mean": mean,
+        "final_low": low,
+        "final_high": high,
+        "intervention_rate": last("intervention_rate"),
+        "train_success": last("train_success"),
+    }
+
+
+def compare_to_reference(reference: dict, runs: list[Run]) -> dict:
+    """The reference's row and one per label of the finished runs, each with the exact
+    unpaired p of its final success against the reference's, and whether its mean lies in
+    the reference's interval."""
+    seeds = sorted(reference["curves"])
+    curves = [reference["curves"][seed] for seed in seeds]
+    steps = [int(step) for step in curves[0]["env_steps"]]
+    theirs = _side(reference["name"], curves, seeds, steps)
+    rows = []
+    for label in sorted({(run.summary.algorithm, run.summary.human or "") for run in runs}):
+        done = sorted(
+            (
+                r
+                for r in runs
+                if (r.summary.algorithm, r.summary.human or "") == label
+                and r.summary.status == "done"
+            ),
+            key=lambda r: r.summary.seed,
+        )
+        if not done:
+            continue
+        name = " / ".join(part for part in label if part)
+        row = _side(name, [read_curve(r.path) for r in done], [r.summary.seed for r in done], steps)
+        row["p_value"] = unpaired_p(np.array(row["final"]), np.array(theirs["final"]))
+        low, high = theirs["final_low"], theirs["final_high"]
+        row["within"] = None if low is None else bool(low <= row["final_mean"] <= high)
+        rows.append(row)
+    return {
+        "name": reference["name"],
+        "folder": reference["folder"],
+        "env_steps": steps,
+        "reference": theirs,
+        "rows": rows,
+    }
