@@ -62,7 +62,6 @@ SHOWN_WHERE_MEASURED = ("train_cost", "eval_cost", "train_success", "dependence"
 with a safety cost may measure 0)."""
 
 MEANS = (
-    "train_success",
     "dependence",
     "human_steps",
     "dataset_human_steps",
@@ -123,6 +122,8 @@ def leaderboard(summaries: list[RunSummary]) -> list[dict]:
             )
             row.update({key: _mean(done, key) for key in MEANS})
             row["mean_return"] = _mean(done, "final_return")
+            with_human = [run for run in done if run.human is not None]
+            row["train_success"] = _mean(with_human, "train_success")
             row["bound_held"] = _mean(done, "bound_holds")  # the share of runs where it held
             row["bound_discounted_held"] = _mean(done, "bound_discounted_holds")
         rows.append(row)
