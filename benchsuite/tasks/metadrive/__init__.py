@@ -9,9 +9,10 @@ the PVP reference's settings; installed by the `metadrive` extra
   evaluation: held-out scenarios from seed 1000 (`eval_goals(n)`: seeds 1000 .. 1000 + n - 1);
 - success: `arrive_dest`; the safety figure: MetaDrive's `cost` (1 per step crashed into a
   vehicle or object, or out of the road), reported beside the human-intention violations;
-- the expert: MetaDrive's PPO expert (expert.py), a Gaussian policy; the simulated human's
-  default rule is `density`, the reference's trigger (the expert's density at the agent's
-  action below 0.05).
+- the expert: MetaDrive's PPO expert (expert.py), a Gaussian policy, or an SB3 PPO file the
+  human names (tasks/checkpoint.py; 275 observation values, or 259 without the nearest
+  vehicles, PVP4Real's); the simulated human's default rule is `density`, PVP4Real's trigger
+  (the expert's density at the agent's action below 0.05).
 
 The task registers without MetaDrive installed; using it without the extra is bad input.
 """
