@@ -238,15 +238,8 @@ SPACES = (
 )
 
 
-def _make_algorithm():
-    make = getattr(benchsuite.algorithms, "make_algorithm", None)
-    if make is None:
-        pytest.skip("benchsuite.algorithms.make_algorithm is not there yet")
-    return make
-
-
 def test_make_algorithm_builds_the_configured_algorithm():
-    make = _make_algorithm()
+    make = benchsuite.algorithms.make_algorithm
     spec = {
         "algo": "pvp_reweight",
         "hidden": [8],
@@ -270,7 +263,7 @@ def test_make_algorithm_builds_the_configured_algorithm():
     ],
 )
 def test_make_algorithm_reports_bad_ratios_with_the_field_path(ratio, path):
-    make = _make_algorithm()
+    make = benchsuite.algorithms.make_algorithm
     spec = {"algo": "pvp_reweight", "hidden": [8], "ratio": ratio}
     with pytest.raises(BadInput) as caught:
         make(spec, *SPACES, 0, where="suite.algorithms[1]")
@@ -278,7 +271,7 @@ def test_make_algorithm_reports_bad_ratios_with_the_field_path(ratio, path):
 
 
 def test_make_algorithm_refuses_unknown_algorithms_and_keys():
-    make = _make_algorithm()
+    make = benchsuite.algorithms.make_algorithm
     with pytest.raises(BadInput, match="pvp_reweight"):
         make({"algo": "pvp_reweigh"}, *SPACES, 0)  # a close match is suggested
     with pytest.raises(BadInput, match=r"algorithm\.learning_rte"):

@@ -112,7 +112,7 @@ class PVPReweightConfig(PVPConfig):
     algo: Literal["pvp_reweight"] = "pvp_reweight"  # type: ignore[assignment]  # its own name
     ratio: RatioConfig = Field(
         default_factory=FixedRatio,
-        description="the human:agent ratio r: {mode: fixed | schedule | adaptive, ...}",
+        description="the human:agent ratio r: {mode: fixed | scheduled | adaptive, ...}",
     )
     apply: Literal["sample", "loss"] = Field(
         "sample",

@@ -130,7 +130,7 @@ def cmd_teleop(args: argparse.Namespace) -> int:
         except BadInput as error:
             raise BadInput(f"--camera-size: {error}") from None
         use_backend()
-    if not -1 <= args.port <= 65535 or args.port < 0:
+    if not 0 <= args.port <= 65535:
         raise BadInput(f"--port: a port in 0..65535, got {args.port}")
     logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(message)s")
     env = task.make_env(args.seed, args.horizon)
