@@ -279,8 +279,9 @@ def _trained(algo: PVP, updates: int = 12) -> list[torch.Tensor]:
 
 @pytest.mark.parametrize("form", ["reference", "paper", "pvp4real"])
 @pytest.mark.parametrize("apply", ["sample", "loss"])
-def test_pvp_reweight_at_one_to_one_is_its_form_bitwise(form, apply):
-    common = {"form": form, "hidden": [8], "batch_size": 16, "buffer_size": 64}
+@pytest.mark.parametrize("batch_size", [16, 15])  # an odd batch splits alike
+def test_pvp_reweight_at_one_to_one_is_its_form_bitwise(form, apply, batch_size):
+    common = {"form": form, "hidden": [8], "batch_size": batch_size, "buffer_size": 64}
     plain = _trained(PVP(PVPConfig(**common), OBS_BOX, ACT_BOX, seed=4))
     config = PVPReweightConfig(
         **common, ratio={"mode": "fixed", "human_to_agent": 1.0}, apply=apply

@@ -26,7 +26,7 @@ the others, whose sources have no BC term); set on another form it adds PVP4Real
 that form's I. Batches: when both buffers hold more than a batch, the human share of the batch
 is r / (1 + r) for the ratio r in force (1 for `pvp`: 50/50); when only one does, the whole
 batch comes from it; when neither does, the update is skipped (its attempt still counts for
-the policy delay, as in both sources). With `apply: loss` batches stay 50/50 and each row's TD,
+the policy delay, as in both sources while a buffer holds a row). With `apply: loss` batches stay 50/50 and each row's TD,
 PV and BC terms are weighed 2r / (1 + r) (human rows) or 2 / (1 + r) (agent rows). What differs
 from each source (the stored next observation, readiness, `action_reg`, ...) is listed in
 docs/algorithms.md, "What differs from the sources".
@@ -226,7 +226,8 @@ class PVP(Algorithm):
         human_ready = len(self.human_buffer) > size
         agent_ready = len(self.agent_buffer) > size
         if human_ready and agent_ready:
-            n_human = size // 2 if self.weigh_loss else round(size * ratio / (1.0 + ratio))
+            share = 1.0 if self.weigh_loss else ratio  # loss: 50/50, as pvp splits an odd batch
+            n_human = round(size * share / (1.0 + share))
             n_human = min(size - 1, max(1, n_human))
             return n_human, size - n_human
         if human_ready:
