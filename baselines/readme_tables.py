@@ -21,6 +21,7 @@ REPORTS = {
     "baselines/task-pilot": [],
     "baselines/paper-replication": ["--vs", "pvp"],
     "baselines/metadrive": ["--vs", "pvp"],
+    "baselines/metadrive-pvp4real-checkpoint": ["--reference", "baselines/external/pvp4real"],
     "baselines/pvp-forms": ["--vs", "pvp4real_bc20"],
     "baselines/default-pvp": [],
     "baselines/imitation-refits": [],

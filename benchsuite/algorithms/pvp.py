@@ -26,10 +26,11 @@ the others, whose sources have no BC term); set on another form it adds PVP4Real
 that form's I. Batches: when both buffers hold more than a batch, the human share of the batch
 is r / (1 + r) for the ratio r in force (1 for `pvp`: 50/50); when only one does, the whole
 batch comes from it; when neither does, the update is skipped (its attempt still counts for
-the policy delay, as in both sources while a buffer holds a row). With `apply: loss` batches stay 50/50 and each row's TD,
-PV and BC terms are weighed 2r / (1 + r) (human rows) or 2 / (1 + r) (agent rows). What differs
-from each source (the stored next observation, readiness, `action_reg`, ...) is listed in
-docs/algorithms.md, "What differs from the sources".
+the policy delay, as in both sources while a buffer holds a row). With `apply: loss` batches
+stay 50/50 and each row's TD, PV and BC terms are weighed 2r / (1 + r) (human rows) or
+2 / (1 + r) (agent rows). What differs from each source (the stored next observation,
+readiness, `action_reg`, ...) is listed in docs/algorithms.md, "What differs from the
+sources".
 
 Why a lean TD3 core and not a subclass of SB3's TD3: one update here runs a second critic
 pass (Q of the proposals), two buffers and per-sample masks; SB3's training loop pays per

@@ -2,6 +2,7 @@
 leaderboard, the paired comparisons and their verdicts, the per-task table, the human's share
 of the steps early and late in training, the rounds of seeds, and the plots."""
 
+import math
 import subprocess
 from collections.abc import Sequence
 from pathlib import Path
@@ -294,7 +295,10 @@ def describe_reference(comparison: dict) -> str:
         "0.05 the two cannot be told apart at these seeds.\n\n"
     )
     steps = [f"success at {step:,}" for step in comparison["env_steps"]]
-    header = ["code", "seeds", *steps, "final per seed", "final [95% t]", "p", "psi", "withH"]
+    header = [
+        "code", "seeds", *steps, "final per seed", "final [95% t]", "p", "in its interval",
+        "psi", "withH",
+    ]  # fmt: skip
     lines = []
     for row in [comparison["reference"], *comparison["rows"]]:
         at = ["-" if value is None else f"{value:.2f}" for value in row["success_at"]]
@@ -312,13 +316,24 @@ def describe_reference(comparison: dict) -> str:
                     else f" [{row['final_low']:.2f}, {row['final_high']:.2f}]"
                 ),
                 "-" if p_value is None else f"{p_value:.2f}",
+                {None: "-", True: "yes", False: "no"}[row.get("within")],
                 "-" if row["intervention_rate"] is None else f"{row['intervention_rate']:.3f}",
                 "-" if row["train_success"] is None else f"{row['train_success']:.2f}",
             ]
         )
+    theirs = len(comparison["reference"]["seeds"])
+    smallest = [
+        f"{2 / math.comb(len(row['seeds']) + theirs, theirs):.2g} at {len(row['seeds'])} and "
+        f"{theirs} seeds"
+        for row in comparison["rows"][:1]
+    ]
     legend = (
-        "\npsi: the human's share of the steps in the last interval; withH: the training "
-        "episodes' success with the human in the loop, last interval.\n"
+        "\nin its interval: the mean lies in the reference's interval; psi: the human's share "
+        "of the steps in the last interval; withH: the training episodes' success with the "
+        "human in the loop, last interval (mean over the seeds that recorded it). The "
+        "smallest p the test can give is 2 / C(n + m, n)"
+        + (f": {smallest[0]}" if smallest else "")
+        + ".\n"
     )
     return text + _table(header, lines) + legend
 
