@@ -58,10 +58,7 @@ def measure_expert(
         if advice.std is None:
             return advice.action
         stds.append(advice.std)
-        if action == "mean":
-            return advice.action
-        draw = advice.action + advice.std * rng.standard_normal(advice.action.shape)
-        return np.clip(draw, -1.0, 1.0).astype(np.float32)
+        return advice.action if action == "mean" else advice.draw(rng)
 
     start = time.perf_counter()
     results = evaluate(policy, task, episodes, horizon)

@@ -328,10 +328,7 @@ class SimulatedHuman(Human[SimulatedHumanConfig]):
         (centred on that action, clipped to the action box)."""
         if self.config.takeover_action == "mean":
             return advice.action
-        if advice.std is None:
-            raise ValueError("takeover_action 'sample' needs an expert with a Gaussian policy")
-        draw = advice.action + advice.std * self.rng.standard_normal(advice.action.shape)
-        return np.clip(draw, -1.0, 1.0).astype(np.float32)
+        return advice.draw(self.rng)
 
     def _draw_mistake(self, expert: np.ndarray) -> np.ndarray:
         kind = self.config.mistake

@@ -34,6 +34,13 @@ class Advice:
     action: np.ndarray
     std: np.ndarray | None = None
 
+    def draw(self, rng: np.random.Generator) -> np.ndarray:
+        """A draw from the expert's Gaussian, centred on its action, clipped to [-1, 1]."""
+        if self.std is None:
+            raise ValueError("a draw needs an expert with a Gaussian policy")
+        noise = self.std * rng.standard_normal(self.action.shape)
+        return np.clip(self.action + noise, -1.0, 1.0).astype(np.float32)
+
 
 Advisor = Callable[[np.ndarray], Advice]
 
