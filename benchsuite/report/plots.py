@@ -224,17 +224,19 @@ class _Figures:
         """Per task, the training episodes' success with the human in the loop (dashed) beside
         the evaluation's success of the agent alone (solid): their gap is what the agent still
         owes the human."""
-        assisted = [
-            r
-            for r in self.curved
-            if r.summary.intervention_rate is not None and "train_success" in read_curve(r.path)
-        ]
+        curves_of = {
+            run.path: curve
+            for run in self.curved
+            if run.summary.intervention_rate is not None
+            and "train_success" in (curve := read_curve(run.path))
+        }
+        assisted = [run for run in self.curved if run.path in curves_of]
         if not assisted:
             return None
         figure, axes = self._panels(len(self.tasks))
         for ax, task in zip(axes, self.tasks, strict=True):
             for label, runs in self.by_label([r for r in assisted if r.task == task]).items():
-                curves = [read_curve(run.path) for run in runs]
+                curves = [curves_of[run.path] for run in runs]
                 length = min(len(curve["env_steps"]) for curve in curves)
                 x = curves[0]["env_steps"][1:length]
                 for metric, style in (("success", "-"), ("train_success", "--")):
