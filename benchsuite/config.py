@@ -43,7 +43,6 @@ from pydantic import (
 )
 
 from benchsuite.algorithms import algorithm_class
-from benchsuite.algorithms.base import Algorithm
 from benchsuite.budget import Budget
 from benchsuite.datasets.recipe import DatasetRecipe
 from benchsuite.datasets.store import NAME_PATTERN
@@ -284,7 +283,7 @@ def _check_recorded_humans(suite: Suite, path: Path, lines: dict) -> list[str]:
     problems = []
     for name, spec in suite.algorithms.items():
         cls = algorithm_class(spec)
-        if cls.uses_human and cls.preload is Algorithm.preload:
+        if cls.uses_human and not cls.preloads_datasets:
             message = (
                 f"algorithms.{name}: {spec['algo']} cannot learn from a recorded human's "
                 f"dataset (humans: {', '.join(recorded)})"

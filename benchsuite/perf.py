@@ -5,7 +5,9 @@ PVP-TD3 trains inside SharedControl with the default simulated human (its human 
 reported); SB3's TD3 trains on the bare env with no callbacks. Both: [256, 256] networks,
 batch 128, one gradient step per env step, one torch thread, the same task and seed. Each
 measures `steps` env steps after `warmup` steps, evaluation excluded, in alternating rounds
-(A B A B) so that drifts of the machine hit both alike.
+(A B A B) so that drifts of the machine hit both alike. Each round's pair gives a ratio; the
+report gives the ratio of the means with the rounds' smallest and largest ratio and a 95%
+interval (Student t on the rounds' log ratios), and flags rounds that disagree by over 10%.
 
 The breakdown: PVP's measured steps split by the session's timers (updates, env, human, the
 rest), and one update's cost split into its matrix products and the rest. The matrix products
@@ -20,6 +22,7 @@ import time
 
 import numpy as np
 import torch
+from scipy import stats
 from stable_baselines3 import TD3
 from torch.utils._python_dispatch import TorchDispatchMode
 
@@ -183,11 +186,42 @@ BREAKDOWN = (
 """PVP's breakdown in results/perf.json: means over the rounds."""
 
 
+DISAGREEMENT = 0.10
+"""Rounds whose ratios differ by more than this fraction of the smallest are flagged."""
+
+
+def round_ratios(pvp: list[float], sb3: list[float], level: float = 0.95) -> dict:
+    """The paired rounds' ratios pvp / sb3: their spread, a `level` interval of their
+    geometric mean (Student t on the log ratios; None from one round), and whether they
+    disagree by more than DISAGREEMENT.
+
+    Args:
+        pvp, sb3: env-steps/s of each round, in the order they ran (round i's pair ran
+            back to back).
+    Returns:
+        {ratio_rounds, ratio_min, ratio_max, ratio_low, ratio_high, rounds_disagree}.
+    """
+    ratios = np.asarray(pvp) / np.asarray(sb3)
+    low = high = None
+    if len(ratios) > 1:
+        logs = np.log(ratios)
+        half = stats.t.ppf(0.5 + level / 2, len(logs) - 1) * stats.sem(logs)
+        low, high = float(np.exp(logs.mean() - half)), float(np.exp(logs.mean() + half))
+    return {
+        "ratio_rounds": ratios.tolist(),
+        "ratio_min": float(ratios.min()),
+        "ratio_max": float(ratios.max()),
+        "ratio_low": low,
+        "ratio_high": high,
+        "rounds_disagree": bool(ratios.max() > (1 + DISAGREEMENT) * ratios.min()),
+    }
+
+
 def compare(
     task: Task,
     warmup: int = 1000,
     steps: int = 3000,
-    rounds: int = 2,
+    rounds: int = 5,
     seed: int = 0,
     progress=print,
 ) -> dict:
@@ -212,6 +246,7 @@ def compare(
         "pvp_steps_per_s": float(np.mean(pvp)),
         "sb3_td3_steps_per_s": float(np.mean(sb3)),
         "ratio": float(np.mean(pvp) / np.mean(sb3)),
+        **round_ratios(pvp, sb3),
         "pvp_rounds": pvp,
         "sb3_td3_rounds": sb3,
         "pvp_human_share": float(np.mean([w["human_share"] for w in windows])),

@@ -1,13 +1,16 @@
 """One `Registry` type, and the three registries of the benchmark: algorithms, humans, tasks.
 
-Inside the package an entry registers itself with the decorator (or `add` for many generated
-entries); a third-party package registers through an entry point of its distribution, in the
-group named by the registry, for example in its pyproject.toml:
+An entry states its name once, where it is defined: an algorithm in its config's `algo`
+default, a human in its config's `model` default, a task in its `name`. Inside the package
+an entry registers itself with the bare decorator `@ALGORITHMS.register` (or `add` for many
+generated entries); a third-party package registers through an entry point of its
+distribution, in the group named by the registry, for example in its pyproject.toml:
 
     [project.entry-points."benchsuite.algorithms"]
     my_algo = "my_package.algo:MyAlgorithm"
 
-Built-in modules and entry points load on the first lookup, so importing the registry is cheap.
+An entry point's name must be the name its object states. Built-in modules and entry points
+load on the first lookup, so importing the registry is cheap.
 """
 
 import importlib
@@ -19,26 +22,31 @@ from benchsuite.errors import UnknownName
 
 
 class Registry:
-    """Names to objects (classes or instances), filled by decorators, `add` and entry points."""
+    """Names to objects (classes or instances), filled by decorators, `add` and entry points;
+    `name_of` reads the name an object states."""
 
-    def __init__(self, kind: str, group: str, builtin_modules: tuple[str, ...] = ()):
+    def __init__(
+        self,
+        kind: str,
+        group: str,
+        name_of: Callable[[Any], str],
+        builtin_modules: tuple[str, ...] = (),
+    ):
         self.kind = kind
         self.group = group
+        self.name_of = name_of
         self._builtin_modules = builtin_modules
         self._entries: dict[str, Any] = {}
         self._origins: dict[str, str] = {}
         self._loaded = False
 
-    def register(self, name: str) -> Callable[[Any], Any]:
-        """Decorator: `@ALGORITHMS.register("pvp")` above a class or function."""
+    def register(self, obj: Any) -> Any:
+        """Decorator: `@ALGORITHMS.register` above a class; hands the class back unchanged."""
+        self.add(obj)
+        return obj
 
-        def decorate(obj: Any) -> Any:
-            self.add(name, obj)
-            return obj
-
-        return decorate
-
-    def add(self, name: str, obj: Any, origin: str = "benchsuite") -> None:
+    def add(self, obj: Any, origin: str = "benchsuite") -> None:
+        name = self.name_of(obj)
         if name in self._entries and self._entries[name] is not obj:
             raise ValueError(
                 f"{self.kind} {name!r} is registered twice "
@@ -78,17 +86,39 @@ class Registry:
             importlib.import_module(module)
         for point in entry_points(group=self.group):
             origin = point.dist.name if point.dist else point.value
-            self.add(point.name, point.load(), origin=origin)
+            obj = point.load()
+            if self.name_of(obj) != point.name:
+                raise ValueError(
+                    f"{origin}'s entry point {point.name!r} in {self.group} loads a {self.kind} "
+                    f"named {self.name_of(obj)!r}: give the entry point that name"
+                )
+            self.add(obj, origin=origin)
+
+
+def config_default(key: str) -> Callable[[Any], str]:
+    """The name a class states as its pydantic `Config`'s default for `key`."""
+
+    def name_of(cls: Any) -> str:
+        return cls.Config.model_fields[key].default
+
+    return name_of
 
 
 ALGORITHMS = Registry(
-    "algorithm", "benchsuite.algorithms", builtin_modules=("benchsuite.algorithms",)
+    "algorithm",
+    "benchsuite.algorithms",
+    config_default("algo"),
+    builtin_modules=("benchsuite.algorithms",),
 )
 HUMANS = Registry(
-    "human", "benchsuite.humans", builtin_modules=("benchsuite.humans", "benchsuite.datasets.human")
+    "human",
+    "benchsuite.humans",
+    config_default("model"),
+    builtin_modules=("benchsuite.humans", "benchsuite.datasets.human"),
 )
 TASKS = Registry(
     "task",
     "benchsuite.tasks",
+    lambda task: task.name,
     builtin_modules=("benchsuite.tasks.metaworld", "benchsuite.tasks.metadrive"),
 )

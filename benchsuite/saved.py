@@ -1,7 +1,8 @@
 """A finished run's saved policy, loaded and evaluated again (`benchsuite evaluate`):
 
-    algorithm, task, budget = load_policy(Path("results/bench/RUN_ID"))
+    algorithm, task, budget = load_policy(Path("results/bench/RUN_ID"))  # budget: a Budget
     episodes, seconds = evaluate_saved(Path("results/bench/RUN_ID"))  # as its last evaluation
+    goals = saved_goals(Path("results/bench/RUN_ID"), task, budget, 3, "train")
     curve = read_curve(Path("results/bench/RUN_ID"))  # benchsuite.files: its columns
 
 `evaluate_saved` plays the run's fixed evaluation goals with its budget's horizon and
@@ -15,11 +16,13 @@ import time
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
 import torch
 import yaml
 
 from benchsuite.algorithms import make_algorithm
 from benchsuite.algorithms.base import CPU, Algorithm
+from benchsuite.budget import Budget
 from benchsuite.errors import BadInput
 from benchsuite.evaluation import Episode, evaluate, evaluation_env, run_episode
 from benchsuite.registry import TASKS
@@ -36,7 +39,7 @@ def read_spec(run_dir: Path) -> dict:
     return yaml.safe_load(spec_file.read_text())
 
 
-def load_policy(run_dir: Path, device: torch.device = CPU) -> tuple[Algorithm, Task, dict]:
+def load_policy(run_dir: Path, device: torch.device = CPU) -> tuple[Algorithm, Task, Budget]:
     """(the run's algorithm with its final policy loaded, its task, its budget as recorded)."""
     spec = read_spec(run_dir)
     if not any((run_dir / name).is_file() for name in POLICY_FILES):
@@ -51,10 +54,29 @@ def load_policy(run_dir: Path, device: torch.device = CPU) -> tuple[Algorithm, T
     algorithm = make_algorithm(spec["algorithm"], *spaces, spec["seed"], device=device)
     algorithm.load(run_dir / "model")
     algorithm.bind(task)
-    return algorithm, task, spec["budget"]
+    return algorithm, task, Budget.model_validate(spec["budget"])
 
 
 Goals = Literal["fixed", "train"]
+
+
+def saved_goals(run_dir: Path, task: Task, budget: Budget, count: int, goals: Goals) -> list:
+    """The first `count` goals to play a saved policy on: the task's fixed evaluation goals,
+    or with goals="train" the first a training env seeded like the run's draws."""
+    if goals == "fixed":
+        return task.eval_goals(count)
+    drawn: list[np.ndarray] = []
+    with contextlib.closing(task.make_env(read_spec(run_dir)["seed"], budget.horizon)) as env:
+        for _ in range(count):
+            env.reset()
+            drawn.append(env.unwrapped.goal)  # type: ignore[attr-defined]
+    return drawn
+
+
+def plays_until_success(budget: Budget, until_success: bool | None) -> bool:
+    """Whether a saved policy's episodes end at their first success: as asked, or as the
+    run's evaluation did."""
+    return budget.eval_until_success if until_success is None else until_success
 
 
 def evaluate_saved(
@@ -70,10 +92,9 @@ def evaluate_saved(
     thread, as a run's."""
     torch.set_num_threads(1)
     algorithm, task, budget = load_policy(run_dir)
-    if until_success is None:
-        until_success = budget.get("eval_until_success", False)
-    count = episodes or budget["eval_episodes"]
-    horizon = budget.get("horizon")
+    until_success = plays_until_success(budget, until_success)
+    count = episodes or budget.eval_episodes
+    horizon = budget.horizon
     if goals == "fixed":
         env = evaluation_env(task, horizon)
     else:

@@ -23,6 +23,6 @@ humans:
   eps0.2_kappa0.2: {model: simulated, epsilon: 0.2, kappa: 0.2}
   eps0.2_kappa0.4: {model: simulated, epsilon: 0.2, kappa: 0.4}
 algorithms:
-  pvp: {algo: pvp, form: pvp4real, bc_coef: 20}
+  pvp: {algo: pvp}
   hg_dagger: {algo: hg_dagger, initial_demo_steps: 500}
   bc: {algo: bc, demo_steps: 1000}

@@ -32,7 +32,7 @@ algorithms:
     demo_until_success: false
     learning_rate: 0.0001
     batch_size: 1024
-    updates_per_fit: 12500
+    updates_per_fit: 2500  # a fit every 5,000 steps: 12,500 in all, as PVP4Real's actor (policy delay 2)
 decide:
   delta: 0.1
   comparisons:

@@ -6,7 +6,7 @@ description: >-
   scenarios from seed 1000), with a simulated driver that takes over when MetaDrive's PPO
   expert gives the agent's action a density below 0.05, and errs (epsilon 0.05) and misses
   (kappa 0.1) as the bench's human does. Both use the shipped PVP settings
-  (base/pvp.yaml: PVP4Real's form, BC weight 20). Needs the metadrive extra (make install installs it).
+  (`{algo: pvp}`'s defaults: PVP4Real's form, BC weight 20). Needs the metadrive extra (make install installs it).
 seeds: 3
 budget:
   env_steps: 25000
@@ -16,5 +16,5 @@ tasks: [metadrive-safe-v0]
 humans:
   imperfect: {model: simulated, epsilon: 0.05, kappa: 0.1}
 algorithms:
-  pvp: {algo: pvp, form: pvp4real, bc_coef: 20}
-  pvp_2to1: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 2.0}}
+  pvp: {algo: pvp}
+  pvp_2to1: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 2.0}}

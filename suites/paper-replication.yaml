@@ -14,14 +14,14 @@ datasets:
   # One dataset per task, the same for every algorithm and seed: the paper's protocol, on data
   # that no longer differs between runs. Collected by `benchsuite run` when missing.
   pvp-imperfect-v0:
-    algorithm: {algo: pvp, form: pvp4real, bc_coef: 20}
+    algorithm: {algo: pvp}
     human: {model: simulated, epsilon: 0.05, kappa: 0.1}
     seed: 0
 humans:
   recorded: {model: dataset, dataset: pvp-imperfect-v0}
 algorithms:
   # The shipped PVP settings (base/pvp.yaml).
-  pvp: {algo: pvp, form: pvp4real, bc_coef: 20}
-  pvp_2to1: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 2.0}}
-  pvp_3to1: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 3.0}}
-  pvp_4to1: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 4.0}}
+  pvp: {algo: pvp}
+  pvp_2to1: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 2.0}}
+  pvp_3to1: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 3.0}}
+  pvp_4to1: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 4.0}}

@@ -10,7 +10,7 @@ tasks: [reach-v3, button-press-topdown-v3]
 humans:
   imperfect: {model: simulated, epsilon: 0.05, kappa: 0.1}
 algorithms:
-  pvp_reweight: {algo: pvp_reweight, form: pvp4real, bc_coef: 20}
+  pvp_reweight: {algo: pvp_reweight}
 study:
   n_trials: 16
   sampler: {type: tpe, seed: 0}

@@ -13,6 +13,6 @@ humans:
   imperfect: {model: simulated, epsilon: 0.05, kappa: 0.1}
 algorithms:
   # pvp and pvp_2to1 from base/pvp.yaml; the schedules in the same settings
-  pvp_sched: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: scheduled, start: 4.0, end: 1.0, shape: cosine}}
-  pvp_adapt: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: adaptive, rule: intervention_rate, min: 1.0, max: 4.0}}
+  pvp_sched: {algo: pvp_reweight, ratio: {mode: scheduled, start: 4.0, end: 1.0, shape: cosine}}
+  pvp_adapt: {algo: pvp_reweight, ratio: {mode: adaptive, rule: intervention_rate, min: 1.0, max: 4.0}}
 decide: {vs: pvp, delta: 0.1}

@@ -11,7 +11,7 @@ humans:
   imperfect: {model: simulated, epsilon: 0.05, kappa: 0.1}
 algorithms:
   # The shipped PVP settings (base/pvp.yaml); only the ratio varies.
-  ratio_1to1: {algo: pvp, form: pvp4real, bc_coef: 20}
-  ratio_2to1: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 2.0}}
-  ratio_3to1: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 3.0}}
-  ratio_4to1: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 4.0}}
+  ratio_1to1: {algo: pvp}
+  ratio_2to1: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 2.0}}
+  ratio_3to1: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 3.0}}
+  ratio_4to1: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 4.0}}

@@ -11,7 +11,7 @@ humans:
   imperfect: {model: simulated, epsilon: 0.05, kappa: 0.1}
 algorithms:
   # the shipped PVP settings (base/pvp.yaml); the ratio is searched
-  pvp_reweight: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 2.0}}
+  pvp_reweight: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 2.0}}
 study:
   n_trials: 12
   objectives: [{metric: final_success, direction: maximize}]

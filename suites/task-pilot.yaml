@@ -11,10 +11,10 @@ tasks: [push-v3, door-open-v3, drawer-open-v3, drawer-close-v3, window-open-v3, 
 humans:
   imperfect: {model: simulated, epsilon: 0.05, kappa: 0.1}
 algorithms:
-  pvp: {algo: pvp, form: pvp4real, bc_coef: 20}
-  pvp_2to1: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: fixed, human_to_agent: 2.0}}
-  pvp_sched: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: scheduled, start: 4.0, end: 1.0, shape: cosine}}
-  pvp_adapt: {algo: pvp_reweight, form: pvp4real, bc_coef: 20, ratio: {mode: adaptive, rule: intervention_rate, min: 1.0, max: 4.0}}
+  pvp: {algo: pvp}
+  pvp_2to1: {algo: pvp_reweight, ratio: {mode: fixed, human_to_agent: 2.0}}
+  pvp_sched: {algo: pvp_reweight, ratio: {mode: scheduled, start: 4.0, end: 1.0, shape: cosine}}
+  pvp_adapt: {algo: pvp_reweight, ratio: {mode: adaptive, rule: intervention_rate, min: 1.0, max: 4.0}}
   bc: {algo: bc, demo_steps: 2000}
   hg_dagger: {algo: hg_dagger, initial_demo_steps: 500}
   sirius: {algo: sirius, initial_demo_steps: 500}

@@ -68,7 +68,7 @@ def test_list_name_shows_the_config_keys_of_an_algorithm_a_human_and_a_task():
     (pvp,) = json.loads(run_cli("list", "pvp", "--json").stdout)
     fields = {field["key"]: field for field in pvp["fields"]}
     assert pvp["kind"] == "algorithm"
-    assert fields["form"]["default"] == "paper" and "published update" in fields["form"]["doc"]
+    assert fields["form"]["default"] == "pvp4real" and "published update" in fields["form"]["doc"]
     assert fields["hidden"]["default"] == [256, 256] and fields["hidden"]["type"] == "list[int]"
     assert all(field["doc"] for key, field in fields.items() if key != "algo")
     (human,) = json.loads(run_cli("list", "simulated", "--json").stdout)

@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 from conftest import run_cli
 
+from benchsuite.algorithms import validate_algorithm
 from benchsuite.config import load_suite, run_count
 from benchsuite.errors import BadInput
 
@@ -231,3 +232,11 @@ def test_a_typo_on_the_command_line_reads_as_the_same_typo_in_a_suite(suites):
     assert result.returncode == 2 and "Traceback" not in result.stderr
     expected = "error: --algorithm.ratoi: " + in_suite.removeprefix(prefix)
     assert " ".join(result.stderr.split()) == expected
+
+
+def test_the_default_pvp_is_the_one_every_shipped_suite_runs():
+    """`{algo: pvp}` with nothing else is the PVP of the suites (PVP4Real's form, BC weight 20)."""
+    default = validate_algorithm({"algo": "pvp"})
+    assert (default.form, default.bc_coef) == ("pvp4real", 20.0)
+    for name in ("bench.yaml", "metadrive.yaml", "task-pilot.yaml"):
+        assert validate_algorithm(load_suite(SUITES / name).algorithms["pvp"]) == default, name

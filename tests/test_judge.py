@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from benchsuite.control import SharedControl
+from benchsuite.datasets.fit import fit
+from benchsuite.datasets.fit_check import fit_holds
 from benchsuite.datasets.judge import (
     decision_flags,
-    fit,
-    fit_holds,
     judge,
     reaction_delays,
     steps_left,

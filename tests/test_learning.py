@@ -8,19 +8,15 @@ at 0.8 or more on the first, at 0.6 to 0.8 on the second), as it does between se
 run is held to a floor and the runs together to a mean.
 """
 
-from pathlib import Path
-
 import pytest
 
 from benchsuite.budget import Budget
-from benchsuite.config import load_suite
 from benchsuite.registry import TASKS
 from benchsuite.training import train
 
 pytestmark = pytest.mark.slow
 
 REACH = "reach-v3"
-SUITES = Path(__file__).parent.parent / "suites"
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -53,9 +49,10 @@ IMPERFECT = {"epsilon": 0.05, "kappa": 0.1}
 
 @pytest.fixture(scope="module")
 def default_pvp_curves() -> dict[int, list[dict]]:
-    """`{algo: pvp}` as a README reader writes it: the default form (`paper`), the default
-    budget (10,000 env steps, training episodes ending at their first success), the bench's
-    imperfect human, on reach-v3: the curve of each seed."""
+    """`{algo: pvp}` as a README reader writes it, which is the PVP every shipped suite runs
+    (PVP4Real's form, BC weight 20), with the default budget (10,000 env steps, training
+    episodes ending at their first success) and the bench's imperfect human, on reach-v3: the
+    curve of each seed."""
     return {
         seed: train(
             TASKS.get(REACH),
@@ -84,18 +81,3 @@ def test_the_default_pvp_learns_reach_over_its_seeds(default_pvp_curves):
     """The mean final success over the seeds is at least 0.6."""
     finals = [curve[-1].success for curve in default_pvp_curves.values()]
     assert sum(finals) / len(finals) >= 0.6, finals
-
-
-def test_the_shipped_pvp_learns_reach_while_the_human_steps_back():
-    """The shipped PVP settings (suites/base/pvp.yaml, chosen by suites/pvp-forms.yaml: seed 0
-    ended at 0.7 there) with the bench's human and budget on reach-v3: a final success of at
-    least 0.5 and the human's share in the last fifth at most half that of the first."""
-    shipped = load_suite(SUITES / "bench.yaml").algorithms["pvp"]
-    assert shipped["form"] == "pvp4real"
-    _, result = train(
-        TASKS.get(REACH), shipped, IMPERFECT, Budget(env_steps=10_000, eval_every=2_000), seed=0
-    )
-    curve = result.curve
-    first_fifth, last_fifth = curve[1].intervention_rate, curve[-1].intervention_rate
-    assert last_fifth <= first_fifth / 2, curve
-    assert curve[-1].success >= 0.5, curve

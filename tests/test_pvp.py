@@ -430,7 +430,7 @@ def test_bc_coef_pulls_the_actor_to_the_human_actions_and_logs_its_loss():
         with torch.no_grad():
             return float(((algo.actor(obs) - 0.9) ** 2).mean())
 
-    plain, algo = filled(), filled(bc_coef=10.0)
+    plain, algo = filled(bc_coef=0.0), filled(bc_coef=10.0)
     before = human_error(algo)
     assert before == human_error(plain)  # the same seed: the same start
     for _ in range(200):
@@ -438,7 +438,9 @@ def test_bc_coef_pulls_the_actor_to_the_human_actions_and_logs_its_loss():
     assert human_error(algo) < before / 10
     assert human_error(algo) < human_error(plain) / 10
     assert plain._flush_stats()["bc_loss"] is None  # bc_coef 0: no BC term, no figure
-    assert 0.0 < algo._flush_stats()["bc_loss"] < before
+    logged = algo._flush_stats()
+    assert 0.0 < logged["bc_loss"] < before
+    assert set(PVP.diagnostics) <= set(logged)  # what the report plots is what it logs
 
 
 # --------------------------------------------------------------------------- on reach-v3

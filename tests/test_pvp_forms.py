@@ -179,7 +179,8 @@ def _close(ours: torch.Tensor, theirs: torch.Tensor) -> None:
 CASES = [
     ("reference", None),
     ("paper", None),
-    ("pvp4real", None),
+    ("pvp4real", 1.0),  # its launch line's bc_loss_weight
+    ("pvp4real", None),  # the shipped 20
     ("reference", 5.0),
     ("paper", 2.0),
 ]
@@ -213,7 +214,7 @@ def test_each_form_computes_its_source_losses_and_gradients(form, bc_coef):
 
 
 def test_q_coef_0_is_pvp4real_s_only_bc_loss_its_hg_dagger_and_bc():
-    algo = _built("pvp4real", q_coef=0.0)
+    algo = _built("pvp4real", bc_coef=1.0, q_coef=0.0)
     _, actor_loss, _, actor = _transcribed(algo, "pvp4real", 1.0, only_bc_loss=True)
     ours, bc = algo.actor_loss(_batch(), weights=None)
     _close(ours, actor_loss)
@@ -226,11 +227,12 @@ def test_q_coef_0_is_pvp4real_s_only_bc_loss_its_hg_dagger_and_bc():
         PVPConfig(form="paper", q_coef=0.0)
 
 
-def test_the_forms_defaults_are_their_sources():
-    assert PVPConfig().form == "paper"  # docs/algorithms.md says why
-    assert PVPConfig().bc_coef == 0.0
+def test_the_default_is_the_shipped_pvp_and_the_other_forms_have_no_bc_term():
+    """`{algo: pvp}` is the PVP every shipped suite runs (docs/algorithms.md says why);
+    PVP4Real's own launch line is `form: pvp4real, bc_coef: 1.0`."""
+    assert (PVPConfig().form, PVPConfig().bc_coef) == ("pvp4real", 20.0)
     assert PVPConfig(form="paper").bc_coef == 0.0
-    assert PVPConfig(form="pvp4real").bc_coef == 1.0  # PVP4Real's launch line: bc_loss_weight=1.0
+    assert PVPConfig(form="reference").bc_coef == 0.0
     assert PVPConfig(form="pvp4real", bc_coef=0.0).bc_coef == 0.0
     assert PVPConfig().action_reg == 0.0
 

@@ -9,64 +9,72 @@ import subprocess
 import sys
 import textwrap
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 from metaworld.env_dict import ALL_V3_ENVIRONMENTS
 
+from benchsuite.algorithms import Algorithm
 from benchsuite.errors import BadInput, UnknownName
-from benchsuite.registry import TASKS, Registry
+from benchsuite.registry import ALGORITHMS, HUMANS, TASKS, Registry
 
 PLUGIN_SOURCE = Path(__file__).parent / "plugin_pkg"
 PLUGIN_DIST = "benchsuite-example-plugin"
 
 
+def _part(name: str) -> SimpleNamespace:
+    return SimpleNamespace(name=name)
+
+
 @pytest.fixture
 def widgets() -> Registry:
-    return Registry("widget", "benchsuite.test_widgets")
+    return Registry("widget", "benchsuite.test_widgets", lambda widget: widget.name)
 
 
-def test_decorator_add_names_get(widgets):
-    @widgets.register("gear")
+def test_an_entry_states_its_name_and_the_decorator_and_add_file_it(widgets):
+    @widgets.register
     class Gear:
-        pass
+        name = "gear"
 
-    def make_spring():
-        return "spring"
+    sprocket = _part("sprocket")
+    widgets.add(sprocket)
 
-    decorated = widgets.register("spring")(make_spring)
-    sprocket = object()
-    widgets.add("sprocket", sprocket)
-
-    assert decorated is make_spring  # the decorator hands the object back unchanged
-    assert widgets.names() == ["gear", "spring", "sprocket"]
-    assert widgets.get("gear") is Gear
-    assert widgets.get("spring") is make_spring
+    assert widgets.names() == ["gear", "sprocket"]
+    assert widgets.get("gear") is Gear  # the decorator hands the class back unchanged
     assert widgets.get("sprocket") is sprocket
     assert "gear" in widgets and "cog" not in widgets
-    assert list(widgets) == ["gear", "spring", "sprocket"]
+    assert list(widgets) == ["gear", "sprocket"]
     assert widgets.origin("gear") == "benchsuite"
 
 
+def test_the_builtin_registries_read_each_name_where_it_is_stated():
+    for name in ALGORITHMS:
+        assert ALGORITHMS.get(name).Config.model_fields["algo"].default == name
+    for name in HUMANS:
+        assert HUMANS.get(name).Config.model_fields["model"].default == name
+    assert all(TASKS.get(name).name == name for name in TASKS)
+
+
 def test_same_object_twice_is_fine_a_different_one_raises(widgets):
-    gear = object()
-    widgets.add("gear", gear)
-    widgets.add("gear", gear)
+    gear = _part("gear")
+    widgets.add(gear)
+    widgets.add(gear)
     assert widgets.get("gear") is gear
 
     with pytest.raises(ValueError, match="registered twice"):
-        widgets.add("gear", object(), origin="some-plugin")
+        widgets.add(_part("gear"), origin="some-plugin")
     with pytest.raises(ValueError, match="registered twice"):
 
-        @widgets.register("gear")
+        @widgets.register
         class OtherGear:
-            pass
+            name = "gear"
 
     assert widgets.get("gear") is gear
 
 
 def test_unknown_name_suggests_close_matches(widgets):
     for name in ("sprocket", "spring", "gear"):
-        widgets.add(name, object())
+        widgets.add(_part(name))
 
     with pytest.raises(UnknownName) as caught:
         widgets.get("sprokcet")
@@ -81,7 +89,7 @@ def test_unknown_name_suggests_close_matches(widgets):
 
 def test_unknown_name_without_close_match_lists_known_names(widgets):
     for name in ("sprocket", "spring", "gear"):
-        widgets.add(name, object())
+        widgets.add(_part(name))
 
     with pytest.raises(BadInput) as caught:
         widgets.get("zzzzzz")
@@ -95,7 +103,7 @@ def test_unknown_name_in_an_empty_or_long_registry(widgets):
         widgets.get("gear")
 
     for i in range(20):
-        widgets.add(f"part{i:02d}", object())
+        widgets.add(_part(f"part{i:02d}"))
     with pytest.raises(UnknownName) as caught:
         widgets.get("zzzzzz")
     message = str(caught.value)
@@ -277,3 +285,41 @@ def test_the_plugin_trains_through_benchsuite_run(plugin_site, tmp_path):
     assert listed.returncode == 0, listed.stderr
     (entry,) = json.loads(listed.stdout)
     assert [field["key"] for field in entry["fields"]] == ["model", "kappa"]
+
+
+def test_the_plugin_algorithm_trains_in_the_bench_by_set(plugin_site, tmp_path):
+    """The recipe's last step (docs/algorithms.md, "Adding an algorithm"): the bench itself,
+    its tasks and human, with the plugin's algorithm set in from the command line."""
+    bench = Path(__file__).parent.parent / "suites" / "bench.yaml"
+    sets = [
+        "algorithms={mine: {algo: example-algorithm}}",
+        "tasks=[reach-v3]",
+        "seeds=1",
+        "decide=null",
+        "budget={env_steps: 200, eval_every: 200, eval_episodes: 2}",
+    ]
+    args = ["-m", "benchsuite.cli", "run", str(bench), "--results", str(tmp_path)]
+    args += ["--workers", "1", *(part for value in sets for part in ("--set", value))]
+    result = _run_with_plugin(plugin_site, args)
+    assert result.returncode == 0, result.stdout + result.stderr
+    (summary,) = [json.loads(path.read_text()) for path in tmp_path.glob("bench/*/summary.json")]
+    assert (summary["status"], summary["algo"], summary["env_steps"]) == (
+        "done",
+        "example-algorithm",
+        200,
+    )
+    assert summary["human_steps"] > 0  # the bench's human stepped in
+
+
+@pytest.mark.parametrize("name", ALGORITHMS.names())
+def test_every_algorithm_declares_what_it_can_do(name):
+    """Its name stated once (the config's `algo`), a documented config whose defaults
+    validate, and capabilities that match its code: `preloads_datasets` where it implements
+    `preload`."""
+    cls = ALGORITHMS.get(name)
+    config = cls.Config()
+    assert config.algo == name
+    described = {key: field.description for key, field in cls.Config.model_fields.items()}
+    assert all(described[key] for key in described if key != "algo"), described
+    assert cls.preloads_datasets == (cls.preload is not Algorithm.preload)
+    assert cls.uses_human or not cls.preloads_datasets

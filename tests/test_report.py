@@ -238,8 +238,8 @@ def test_a_reference_folder_sits_beside_the_runs_with_an_exact_unpaired_test(tmp
         )
     results = Path(__file__).resolve().parents[1] / "baselines" / "metadrive"
     written = make_report(results, vs=["pvp"], out=tmp_path / "out", plots=False,
-                          reference=reference)  # fmt: skip
-    comparison = written.report["reference"]
+                          references=[(None, reference)])  # fmt: skip
+    (comparison,) = written.report["references"]
     assert comparison["name"] == "Another code" and comparison["env_steps"][0] == 5000
     assert comparison["reference"]["success_at"] == pytest.approx([0.2, 0.5, 0.6, 0.7, 0.9])
     theirs = list(finals.values())
@@ -255,3 +255,34 @@ def test_a_reference_folder_sits_beside_the_runs_with_an_exact_unpaired_test(tmp
         assert row["p_value"] == pytest.approx(as_extreme)
     assert "## Reference: Another code" in written.markdown
     assert "| code | seeds | success at 5,000 |" in written.markdown
+
+
+def test_a_labelled_reference_stands_beside_that_algorithm_only(tmp_path):
+    from pathlib import Path
+
+    from benchsuite.report.make import make_report
+
+    folders = {}
+    for name, final in (("pvp's authors", 1.0), ("pvp_2to1's authors", 0.5)):
+        folder = folders[name] = tmp_path / name.split("'")[0]
+        folder.mkdir()
+        (folder / "README.md").write_text(f"# {name}\n")
+        for seed in (0, 1):
+            (folder / f"seed{seed}.csv").write_text(f"env_steps,success\n25000,{final}\n")
+    results = Path(__file__).resolve().parents[1] / "baselines" / "metadrive"
+    references = [("pvp", folders["pvp's authors"]), ("pvp_2to1", folders["pvp_2to1's authors"])]
+    written = make_report(results, out=tmp_path / "out", plots=False, references=references)
+    comparisons = written.report["references"]
+    assert [[row["name"] for row in c["rows"]] for c in comparisons] == [
+        ["pvp / imperfect"],
+        ["pvp_2to1 / imperfect"],
+    ]
+    section = written.markdown.split("## Reference: pvp's authors, pvp_2to1's authors")[1]
+    table = section.split("in its interval:")[0]
+    rows = [line.split(" | ")[0] for line in table.splitlines() if line.startswith("| ")]
+    assert rows == ["| code", "| pvp's authors", "| pvp / imperfect", "| pvp_2to1's authors",
+                    "| pvp_2to1 / imperfect"]  # fmt: skip
+    theirs = folders["pvp's authors"]
+    missing = run_cli("report", str(results), "--no-plots", "--out", str(tmp_path / "x"),
+                      "--reference", f"bc={theirs}")  # fmt: skip
+    assert missing.returncode == 2 and "no runs of algorithm 'bc'" in missing.stderr

@@ -24,7 +24,8 @@ from conftest import flat, run_cli
 
 from benchsuite.algorithms import validate_algorithm
 from benchsuite.budget import Budget
-from benchsuite.datasets.judge import fit, judge
+from benchsuite.datasets.fit import fit
+from benchsuite.datasets.judge import judge
 from benchsuite.datasets.store import read_dataset
 from benchsuite.files import read_curve
 from benchsuite.humans import make_human

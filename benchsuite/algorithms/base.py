@@ -1,8 +1,10 @@
 """The shared layer of the algorithm plugins.
 
-An algorithm is a registered class with a pydantic `Config` (extra keys are errors). It is
-built from its config, the task's spaces and a seed, trains by driving a `Session` (the run's
-env, budget, evaluation and logs) and acts deterministically for evaluation:
+An algorithm is a registered class with a pydantic `Config` (extra keys are errors) whose
+`algo` default is its name. Its class attributes declare what it can do (`uses_human`,
+`preloads_datasets`, `diagnostics`); the runner, the suite checks and the report read them.
+It is built from its config, the task's spaces and a seed, trains by driving a `Session` (the
+run's env, budget, evaluation and logs) and acts deterministically for evaluation:
 
     algo = ALGORITHMS.get(spec["algo"])(config, observation_space, action_space, seed, device)
     algo.learn(session)
@@ -21,7 +23,7 @@ from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
 import gymnasium as gym
 import numpy as np
 import torch
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, field_validator
 
 from benchsuite.errors import BadInput
 
@@ -69,6 +71,15 @@ class AlgorithmConfig(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     algo: str
+    """The algorithm's name: each config states it once, as this field's default."""
+
+    @field_validator("algo")
+    @classmethod
+    def _names_this_algorithm(cls, value: str) -> str:
+        name = cls.model_fields["algo"].default
+        if value != name:
+            raise ValueError(f"{cls.__name__} is {name!r}'s config, not {value!r}'s")
+        return value
 
     @property
     def fixed_human_to_agent(self) -> float | None:
@@ -81,6 +92,10 @@ class Algorithm(ABC):
     Config: ClassVar[type[AlgorithmConfig]]
     uses_human: ClassVar[bool] = True
     """False for references that never see a human (td3, expert): their runs ignore humans."""
+    preloads_datasets: ClassVar[bool] = False
+    """True when `preload` takes in a recorded human's dataset (a suite may then give it one)."""
+    diagnostics: ClassVar[tuple[str, ...]] = ()
+    """Columns of its training log (train.csv) the report plots per run (diagnostics.png)."""
 
     def __init__(
         self,
@@ -101,7 +116,7 @@ class Algorithm(ABC):
 
     def preload(self, recording) -> None:
         """Takes in a recorded human's dataset (benchsuite.datasets.store.Recording) before
-        `learn`: every algorithm that learns from a human implements it."""
+        `learn`; an algorithm that implements it sets `preloads_datasets`."""
         raise BadInput(f"{self.config.algo} cannot learn from a recorded human's dataset")
 
     @abstractmethod

@@ -23,7 +23,6 @@ on (state, action) rows; they differ in which rows they gather and how each row 
 """
 
 import math
-from typing import Literal
 
 import numpy as np
 import torch
@@ -48,7 +47,7 @@ class ImitationConfig(AlgorithmConfig):
 
 
 class BCConfig(ImitationConfig):
-    algo: Literal["bc"] = "bc"
+    algo: str = "bc"
     demo_steps: int = Field(2000, ge=1, description="human budget: demonstration steps")
     demo_until_success: bool = Field(
         True, description="a demonstration ends once it solved the task (more goals per budget)"
@@ -56,7 +55,7 @@ class BCConfig(ImitationConfig):
 
 
 class HGDAggerConfig(ImitationConfig):
-    algo: Literal["hg_dagger"] = "hg_dagger"
+    algo: str = "hg_dagger"
     initial_demo_steps: int = Field(0, ge=0, description="BC warm start (human steps)")
     demo_until_success: bool = Field(True, description="as bc's, for the warm start")
     refit_every: int = Field(500, ge=1, description="env steps between refits")
@@ -64,13 +63,13 @@ class HGDAggerConfig(ImitationConfig):
         2.0,
         gt=0.0,
         description="gradient steps per trained row (here: human row) added since the last "
-        "fit, at each refit after the first (None: updates_per_fit at every refit, the form "
-        "before 2026-12-17)",
+        "fit, at each refit after the first (None: updates_per_fit at every refit, a full "
+        "refit)",
     )
 
 
 class SiriusConfig(HGDAggerConfig):
-    algo: Literal["sirius"] = "sirius"  # type: ignore[assignment]  # each config names its own
+    algo: str = "sirius"
     updates_per_new_row: float | None = Field(
         None,
         gt=0.0,
@@ -117,6 +116,7 @@ class ImitationLearner(Algorithm):
     """An MLP policy fit by weighted regression onto the actions of a Dataset."""
 
     config: ImitationConfig
+    preloads_datasets = True
 
     def __init__(
         self, config: ImitationConfig, observation_space, action_space, seed: int, device=CPU
@@ -228,7 +228,7 @@ class ImitationLearner(Algorithm):
         self.policy.load_state_dict(state["policy"])
 
 
-@ALGORITHMS.register("bc")
+@ALGORITHMS.register
 class BehaviourCloning(ImitationLearner):
     """Behaviour cloning on demonstrations of the simulated human in full control."""
 
@@ -243,7 +243,7 @@ class BehaviourCloning(ImitationLearner):
         )
 
 
-@ALGORITHMS.register("hg_dagger")
+@ALGORITHMS.register
 class HGDAgger(ImitationLearner):
     """HG-DAgger: the human gates the novice; BC on the aggregated human-controlled steps."""
 
@@ -286,7 +286,7 @@ class HGDAgger(ImitationLearner):
             self.fit(session)
 
 
-@ALGORITHMS.register("sirius")
+@ALGORITHMS.register
 class Sirius(HGDAgger):
     """Sirius-style weighted BC on demos, interventions, pre-interventions and rollouts."""
 

@@ -21,9 +21,11 @@ min_j Q'_j(s', clip(pi'(s') + clip(N(0, 0.2), +-0.5), +-1)), PV_j = (Q_j(s, a_b)
     actor  = -q_coef * mean Q_1(s, pi(s)) + bc_coef * masked BC, every `policy_delay` update
              attempts, then Polyak (tau) targets (q_coef 1; 0 is PVP4Real's only_bc_loss)
 
-`bc_coef` defaults to the form's (1.0 for pvp4real, its launch line's `bc_loss_weight`; 0 for
-the others, whose sources have no BC term); set on another form it adds PVP4Real's term over
-that form's I. Batches: when both buffers hold more than a batch, the human share of the batch
+The defaults are the settings every shipped suite runs, chosen by suites/pvp-forms.yaml
+(docs/algorithms.md, "Choosing the shipped settings"): `form: pvp4real` with `bc_coef` 20.
+`bc_coef` defaults to the form's: 20 for pvp4real (its launch line's `bc_loss_weight` is 1.0),
+0 for the others, whose sources have no BC term; set on another form it adds PVP4Real's term
+over that form's I. Batches: when both buffers hold more than a batch, the human share of the batch
 is r / (1 + r) for the ratio r in force (1 for `pvp`: 50/50); when only one does, the whole
 batch comes from it; when neither does, the update is skipped (its attempt still counts for
 the policy delay, as in both sources while a buffer holds a row). With `apply: loss` batches
@@ -52,18 +54,19 @@ from benchsuite.algorithms.networks import TwinCritic, act_with, mlp_policy
 from benchsuite.algorithms.ratios import FixedRatio, Ratio, RatioConfig
 from benchsuite.registry import ALGORITHMS
 
-LOG_FIELDS = ("human_share", "q_human", "q_agent", "td_loss", "proxy_loss", "bc_loss", "ratio")
+DIAGNOSTICS = ("q_human", "q_agent", "td_loss", "proxy_loss", "bc_loss", "ratio")
+LOG_FIELDS = ("human_share", *DIAGNOSTICS)
 
 Form = Literal["reference", "paper", "pvp4real"]
-FORM_BC_COEF = {"reference": 0.0, "paper": 0.0, "pvp4real": 1.0}
+FORM_BC_COEF = {"reference": 0.0, "paper": 0.0, "pvp4real": 20.0}
 FORM_TD_SCALE = {"reference": 0.5, "paper": 1.0, "pvp4real": 1.0}
 BC_EPSILON = 1e-5  # PVP4Real's guard in the masked BC mean
 
 
 class PVPConfig(AlgorithmConfig):
-    algo: Literal["pvp"] = "pvp"
+    algo: str = "pvp"
     form: Form = Field(
-        "paper",
+        "pvp4real",
         description="which published update: the paper's equations, the PVP code's, PVP4Real's",
     )
     hidden: list[int] = Field(default_factory=lambda: [256, 256], description="MLP widths")
@@ -85,7 +88,8 @@ class PVPConfig(AlgorithmConfig):
     bc_coef: float | None = Field(
         None,
         ge=0.0,
-        description="weight of the actor's masked BC term (default: the form's, 1.0 for pvp4real)",
+        description="weight of the actor's masked BC term (default: the form's, 20 for pvp4real, "
+        "0 for the others)",
     )
     q_coef: float = Field(
         1.0,
@@ -96,9 +100,19 @@ class PVPConfig(AlgorithmConfig):
     )
     log_every: int = Field(100, ge=1, description="updates per row of the training log")
 
+    def data_ratio(self) -> RatioConfig:
+        """The human:agent ratio the learner weighs its data by: 1:1 (50/50 batches)."""
+        return FixedRatio(human_to_agent=1.0)
+
+    @property
+    def weighs_loss(self) -> bool:
+        """True: the ratio weighs each row's loss in 50/50 batches, not the batch's rows."""
+        return False
+
     @property
     def fixed_human_to_agent(self) -> float | None:
-        return 1.0  # 50/50 batches
+        ratio = self.data_ratio()
+        return ratio.human_to_agent if isinstance(ratio, FixedRatio) else None
 
     @model_validator(mode="after")
     def _form_defaults(self):
@@ -110,7 +124,7 @@ class PVPConfig(AlgorithmConfig):
 
 
 class PVPReweightConfig(PVPConfig):
-    algo: Literal["pvp_reweight"] = "pvp_reweight"  # type: ignore[assignment]  # its own name
+    algo: str = "pvp_reweight"
     ratio: RatioConfig = Field(
         default_factory=FixedRatio,
         description="the human:agent ratio r: {mode: fixed | scheduled | adaptive, ...}",
@@ -121,17 +135,22 @@ class PVPReweightConfig(PVPConfig):
         "each row's loss weighed by 2r / (1 + r) or 2 / (1 + r)",
     )
 
+    def data_ratio(self) -> RatioConfig:
+        return self.ratio
+
     @property
-    def fixed_human_to_agent(self) -> float | None:
-        return self.ratio.human_to_agent if isinstance(self.ratio, FixedRatio) else None
+    def weighs_loss(self) -> bool:
+        return self.apply == "loss"
 
 
-@ALGORITHMS.register("pvp")
+@ALGORITHMS.register
 class PVP(Algorithm):
     """PVP-TD3: reward-free TD3 with a proxy value on human and agent actions (50/50 batches)."""
 
     Config = PVPConfig
     config: PVPConfig
+    preloads_datasets = True
+    diagnostics = DIAGNOSTICS
 
     def __init__(self, config: PVPConfig, observation_space, action_space, seed: int, device=CPU):
         super().__init__(config, observation_space, action_space, seed, device)
@@ -160,8 +179,8 @@ class PVP(Algorithm):
         ]
         self.human_buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim)
         self.agent_buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim)
-        self.ratio = Ratio(getattr(config, "ratio", FixedRatio(human_to_agent=1.0)), config.q_bound)
-        self.weigh_loss = getattr(config, "apply", "sample") == "loss"
+        self.ratio = Ratio(config.data_ratio(), config.q_bound)
+        self.weigh_loss = config.weighs_loss
         self.updates = 0  # gradient steps taken
         self.attempts = 0  # update calls, skipped ones included: the policy delay counts these
         self.ratio_now = self.ratio.value(0.0)
@@ -380,7 +399,7 @@ class PVP(Algorithm):
         self.actor.load_state_dict(state["actor"])
 
 
-@ALGORITHMS.register("pvp_reweight")
+@ALGORITHMS.register
 class PVPReweight(PVP):
     """PVP-TD3 whose batches (or losses) weigh human:agent data by a fixed, scheduled or
     adaptive ratio (the source paper's PVP_reweight at a fixed 2:1)."""

@@ -2,7 +2,6 @@
 SB3 TD3 on the task's reward (the traditional RL baseline)."""
 
 from pathlib import Path
-from typing import Literal
 
 import gymnasium as gym
 import numpy as np
@@ -16,10 +15,10 @@ from benchsuite.tasks.base import Expert
 
 
 class ExpertConfig(AlgorithmConfig):
-    algo: Literal["expert"] = "expert"
+    algo: str = "expert"
 
 
-@ALGORITHMS.register("expert")
+@ALGORITHMS.register
 class ExpertReference(Algorithm):
     """The task's scripted expert alone, no learning: the upper bound of imitation."""
 
@@ -44,7 +43,7 @@ class ExpertReference(Algorithm):
 
 
 class TD3Config(AlgorithmConfig):
-    algo: Literal["td3"] = "td3"
+    algo: str = "td3"
     hidden: list[int] = Field(default_factory=lambda: [256, 256], description="MLP widths")
     learning_rate: float = Field(1e-3, gt=0.0, description="Adam's step size")
     batch_size: int = Field(128, ge=2, description="rows per update")
@@ -79,7 +78,7 @@ class SessionEnv(gym.Env):
         return t.next_obs, t.reward, t.terminated, t.truncated, t.info
 
 
-@ALGORITHMS.register("td3")
+@ALGORITHMS.register
 class TD3Reference(Algorithm):
     """Stock SB3 TD3 on the task's reward, no human: the traditional RL baseline."""
 

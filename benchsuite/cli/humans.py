@@ -182,7 +182,8 @@ def cmd_human_judge(args: argparse.Namespace) -> int:
 
 
 def cmd_human_fit(args: argparse.Namespace) -> int:
-    from benchsuite.datasets.judge import fit, fit_holds
+    from benchsuite.datasets.fit import fit
+    from benchsuite.datasets.fit_check import fit_holds
 
     recording, task = _recording(args)
     fatigue = {"auto": None, "yes": True, "no": False}[args.fatigue]

@@ -35,7 +35,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         Path(args.baseline) if args.baseline else None,
         Path(args.out) if args.out else None,
         plots=not args.no_plots,
-        reference=Path(args.reference) if args.reference else None,
+        references=[_reference(value) for value in args.reference or []],
         drawing=console.status,
     )
     report, out, plots = written.report, written.out, written.plots
@@ -59,6 +59,12 @@ def cmd_report(args: argparse.Namespace) -> int:
             highlight=False,
         )
     return 0
+
+
+def _reference(value: str) -> tuple[str | None, Path]:
+    """`--reference ALGO=DIR` or `--reference DIR`."""
+    algorithm, sep, folder = value.partition("=")
+    return (algorithm or None, Path(folder)) if sep else (None, Path(value))
 
 
 def add_report(commands) -> None:
@@ -86,9 +92,11 @@ def add_report(commands) -> None:
     )
     report.add_argument(
         "--reference",
-        metavar="DIR",
+        metavar="[ALGO=]DIR",
+        action="append",
         help="another code's runs of the experiment (README.md and seedN.csv curves): its "
-        "curve and final success beside each algorithm's, with an unpaired exact test",
+        "curve and final success beside ALGO's (default: every algorithm's), with an "
+        "unpaired exact test (repeatable)",
     )
     report.add_argument(
         "--out",

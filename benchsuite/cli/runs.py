@@ -34,24 +34,19 @@ from benchsuite.registry import TASKS
 def cmd_run(args: argparse.Namespace) -> int:
     from benchsuite.config import load_suite
     from benchsuite.datasets.store import datasets_root, use_root
+    from benchsuite.runner.execute import RunOptions, executor_device
 
     if args.address and args.executor != "ray":
         raise BadInput("--address names a Ray cluster: use it with --executor ray")
-    if args.executor == "ray":
-        if args.device == "cuda":
-            raise BadInput(
-                "--device cuda: the Ray executor gives each run one CPU and no GPU "
-                "(allowed with --executor ray: auto, cpu)"
-            )
-        args.device = "cpu"  # Ray hides the GPUs from tasks that do not ask for one
+    options = RunOptions(executor_device(args.executor, args.device), args.tensorboard)
     if not args.dry_run:
-        resolve_device(args.device)  # a missing GPU is an error before any run
+        resolve_device(options.device)  # a missing GPU is an error before any run
     suite = load_suite(args.suite, args.set)
     with use_root(datasets_root(args.results)):  # for this command and its workers
         if suite.decide is None or args.dry_run:
-            code = _run_suite(args, suite)
+            code = _run_suite(args, suite, options)
         else:
-            code = _run_rounds(args, suite)
+            code = _run_rounds(args, suite, options)
     if not args.dry_run:
         folder = Path(args.results) / suite.name
         console.print(
@@ -61,7 +56,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     return code
 
 
-def _run_rounds(args: argparse.Namespace, suite) -> int:
+def _run_rounds(args: argparse.Namespace, suite, options) -> int:
     """A suite that decides comparisons: its rounds of seeds, the verdicts after each."""
 
     from benchsuite.report.document import describe_correction
@@ -73,7 +68,7 @@ def _run_rounds(args: argparse.Namespace, suite) -> int:
 
     def one_round(round_suite) -> int:
         nonlocal first_round
-        status = _run_suite(args, round_suite, force=args.force and first_round)
+        status = _run_suite(args, round_suite, options, force=args.force and first_round)
         first_round = False  # --force redoes each run once, not once per round
         return status
 
@@ -90,16 +85,15 @@ def _run_rounds(args: argparse.Namespace, suite) -> int:
     return run_rounds(suite, results, one_round, verdicts)
 
 
-def _run_suite(args: argparse.Namespace, suite, force: bool | None = None) -> int:
+def _run_suite(args: argparse.Namespace, suite, options, force: bool | None = None) -> int:
     import os
 
     from benchsuite.plan import plan
     from benchsuite.report.document import describe_execution
     from benchsuite.report.runs import conflicts_with_folder
     from benchsuite.runner.display import execute_shown
-    from benchsuite.runner.execute import RunOptions, log_execution, to_execute
+    from benchsuite.runner.execute import log_execution, to_execute
 
-    options = RunOptions(args.device, args.tensorboard)
     results = Path(args.results).resolve() / suite.name
     workers = args.workers or os.cpu_count() or 1
     if args.dry_run and datasets_missing(suite):
@@ -300,24 +294,14 @@ def _evaluate_video(args: argparse.Namespace, run_dir: Path) -> int:
 
     import torch
 
-    from benchsuite.saved import load_policy, read_spec
+    from benchsuite.saved import load_policy, plays_until_success, saved_goals
     from benchsuite.video import VideoFile, parse_size, record_policy, use_backend
 
     size = parse_size(args.video_size)
     torch.set_num_threads(1)
     algorithm, task, budget = load_policy(run_dir)
-    if args.goals == "fixed":
-        goals = task.eval_goals(args.video_episodes)
-    else:  # the first goals the run's training env drew
-        env = task.make_env(read_spec(run_dir)["seed"], budget.get("horizon"))
-        goals = []
-        for _ in range(args.video_episodes):
-            env.reset()
-            goals.append(env.unwrapped.goal)  # type: ignore[attr-defined]
-        env.close()
-    until_success = args.until_success
-    if until_success is None:
-        until_success = budget.get("eval_until_success", False)
+    goals = saved_goals(run_dir, task, budget, args.video_episodes, args.goals)
+    until_success = plays_until_success(budget, args.until_success)
     backend = use_backend()
     start = time.perf_counter()
     with VideoFile(Path(args.video), size) as video:
@@ -326,7 +310,7 @@ def _evaluate_video(args: argparse.Namespace, run_dir: Path) -> int:
             task,
             algorithm.act,
             goals,
-            budget.get("horizon"),
+            budget.horizon,
             until_success,
             args.frame_every,
         )
@@ -377,7 +361,22 @@ def cmd_perf(args: argparse.Namespace) -> int:
         ", ".join(f"{r:.1f}" for r in result["sb3_td3_rounds"]),
     )
     console.print(table)
-    console.print(f"ratio pvp / sb3 td3: [bold]{result['ratio']:.2f}[/]")
+    interval = (
+        ""
+        if result["ratio_low"] is None
+        else f", 95% interval [{result['ratio_low']:.2f}, {result['ratio_high']:.2f}]"
+    )
+    console.print(
+        f"ratio pvp / sb3 td3: [bold]{result['ratio']:.2f}[/] (rounds "
+        f"{result['ratio_min']:.2f} to {result['ratio_max']:.2f}{interval})",
+        highlight=False,
+    )
+    if result["rounds_disagree"]:
+        errors.print(
+            "warning: the rounds' ratios differ by more than 10%: the machine was not quiet; "
+            "time again with nothing else running, or with more --rounds",
+            highlight=False,
+        )
     console.print(
         f"pvp: an update {result['update_ms']:.2f} ms (GEMM {result['gemm_ms']:.2f} ms: "
         f"{result['gemm_mflop']:.0f} MFLOP at {result['gemm_gflops']:.0f} GFLOPS measured here, "
@@ -476,7 +475,7 @@ def add_perf(commands) -> None:
     )
     perf.add_argument("--steps", type=positive_int, default=3000, help="timed env steps per round")
     perf.add_argument(
-        "--rounds", type=positive_int, default=2, help="alternating rounds of each (A B A B)"
+        "--rounds", type=positive_int, default=5, help="alternating rounds of each (A B A B)"
     )
     seed_flag(perf)
     perf.add_argument("--out", default="results/perf.json", help="the JSON file written")

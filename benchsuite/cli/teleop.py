@@ -82,12 +82,11 @@ def add_teleop(commands) -> None:
 
 def cmd_teleop(args: argparse.Namespace) -> int:
     from benchsuite.algorithms import validate_algorithm
-    from benchsuite.budget import Budget
-    from benchsuite.datasets.store import dataset_dir, dataset_id, datasets_root
+    from benchsuite.datasets.store import dataset_id, datasets_root, first_free_name
     from benchsuite.errors import BadInput
     from benchsuite.located import validate
     from benchsuite.teleop.bridge import Bridge
-    from benchsuite.teleop.loop import check, teleop
+    from benchsuite.teleop.loop import check, session_budget, teleop
     from benchsuite.teleop.person import RemotePersonConfig
     from benchsuite.teleop.server import PageServer
 
@@ -103,23 +102,10 @@ def cmd_teleop(args: argparse.Namespace) -> int:
         },
         "--human-name/--input/--rate",
     )
-    budget = Budget(
-        env_steps=args.env_steps,
-        eval_every=args.env_steps,
-        eval_episodes=args.eval_episodes,
-        human_steps=args.human_steps,
-        horizon=args.horizon,
-    )
+    budget = session_budget(args.env_steps, args.eval_episodes, args.human_steps, args.horizon)
     results = Path(args.results)
     datasets = datasets_root(results)
-    name = args.name
-    if name is None:
-        version = 0
-        while dataset_dir(
-            dataset_id(task.name, f"teleop-{person.name}-v{version}"), datasets
-        ).exists():
-            version += 1
-        name = f"teleop-{person.name}-v{version}"
+    name = args.name or first_free_name(task.name, f"teleop-{person.name}", datasets)
     check(task, algorithm, name, datasets)
     camera_size = None
     if args.camera:

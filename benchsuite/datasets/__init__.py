@@ -7,5 +7,7 @@ benchsuite/recording.py; a collection run is benchsuite/runner/collect.py.
     recipe.py   a suite's recipe of a dataset (the algorithm and simulated human collecting it)
     human.py    the recorded human: a dataset in the loop, with an optional online human
     quality.py  the data-quality figures of a dataset
-    judge.py    the person in a dataset, measured; a simulated human fitted to it
+    judge.py    the person in a dataset, measured by an intention rule
+    fit.py      a simulated human fitted to the person's figures
+    fit_check.py  whether a fitted human's replay reproduces them
 """

@@ -37,7 +37,7 @@ class RecordedHumanConfig(BaseModel):
     )
 
 
-@HUMANS.register("dataset")
+@HUMANS.register
 class RecordedHuman(Human[RecordedHumanConfig]):
     """A shared dataset of human interventions (Minari), optionally with a simulated human
     continuing online."""

@@ -48,6 +48,14 @@ def dataset_id(task: str, name: str) -> str:
     return f"{task}/{name}"
 
 
+def first_free_name(task: str, stem: str, root: Path) -> str:
+    """STEM-vN for the first N that no dataset of `task` under `root` holds."""
+    version = 0
+    while dataset_dir(dataset_id(task, f"{stem}-v{version}"), root).exists():
+        version += 1
+    return f"{stem}-v{version}"
+
+
 def dataset_dir(identifier: str, root: Path | None = None) -> Path:
     task, _, name = identifier.partition("/")
     if not re.match(r"^[A-Za-z0-9][-_A-Za-z0-9]*$", task) or not re.match(NAME_PATTERN, name):

@@ -212,7 +212,7 @@ HUMAN_STREAM = 1
 """The human's draws come from their own stream of the run's seed, apart from the learner's."""
 
 
-@HUMANS.register("simulated")
+@HUMANS.register
 class SimulatedHuman(Human[SimulatedHumanConfig]):
     """Scripted expert with tunable epsilon, kappa, false alarms, takeover dynamics and fatigue."""
 

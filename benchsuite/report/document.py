@@ -268,8 +268,8 @@ def to_markdown(report: dict, plots: list[str]) -> str:
             + "; ".join(describe_execution(execution) for execution in report["executions"])
             + ".\n"
         )
-    if report.get("reference"):
-        text += describe_reference(report["reference"])
+    if report.get("references"):
+        text += describe_references(report["references"])
     text += "\n## Final success per task\n\n"
     text += "Mean over the seeds, and each seed's value in seed order.\n\n"
     text += _task_table(report["per_task"], _success_cell)
@@ -283,48 +283,35 @@ def to_markdown(report: dict, plots: list[str]) -> str:
     return text
 
 
-def describe_reference(comparison: dict) -> str:
-    """The section of another code's runs: each side's mean success at the reference's
-    evaluation points, its final success per seed with a 95% t interval, and the p of the
-    exact unpaired test against the reference."""
+def describe_references(comparisons: list[dict]) -> str:
+    """The section of other codes' runs, one table: each reference's row, then the rows of
+    the runs beside it. Each row: its mean success at the references' evaluation points, its
+    final success per seed with a 95% t interval, and the p of the exact unpaired test
+    against its reference."""
+    names = ", ".join(comparison["name"] for comparison in comparisons)
+    folders = ", ".join(f"`{comparison['folder']}`" for comparison in comparisons)
     text = (
-        f"\n## Reference: {comparison['name']}\n\n"
-        f"From `{comparison['folder']}` (its README.md has the provenance). Final success: "
-        "the mean over seeds and its 95% Student-t interval; p: the exact unpaired "
-        "permutation test of the final success against the reference's, two-sided. Above "
-        "0.05 the two cannot be told apart at these seeds.\n\n"
+        f"\n## Reference: {names}\n\n"
+        f"From {folders} (each README.md has the provenance). Final success: the mean over "
+        "seeds and its 95% Student-t interval; p: the exact unpaired permutation test of the "
+        "final success against the reference's above it, two-sided. Above 0.05 the two cannot "
+        "be told apart at these seeds.\n\n"
     )
-    steps = [f"success at {step:,}" for step in comparison["env_steps"]]
+    env_steps = sorted({step for comparison in comparisons for step in comparison["env_steps"]})
     header = [
-        "code", "seeds", *steps, "final per seed", "final [95% t]", "p", "in its interval",
-        "psi", "withH",
+        "code", "seeds", *(f"success at {step:,}" for step in env_steps), "final per seed",
+        "final [95% t]", "p", "in its interval", "psi", "withH",
     ]  # fmt: skip
-    lines = []
-    for row in [comparison["reference"], *comparison["rows"]]:
-        at = ["-" if value is None else f"{value:.2f}" for value in row["success_at"]]
-        p_value = row.get("p_value")
-        lines.append(
-            [
-                row["name"],
-                ", ".join(map(str, row["seeds"])),
-                *at,
-                ", ".join(f"{value:.1f}" for value in row["final"]),
-                f"{row['final_mean']:.2f}"
-                + (
-                    ""
-                    if row["final_low"] is None
-                    else f" [{row['final_low']:.2f}, {row['final_high']:.2f}]"
-                ),
-                "-" if p_value is None else f"{p_value:.2f}",
-                {None: "-", True: "yes", False: "no"}[row.get("within")],
-                "-" if row["intervention_rate"] is None else f"{row['intervention_rate']:.3f}",
-                "-" if row["train_success"] is None else f"{row['train_success']:.2f}",
-            ]
-        )
-    theirs = len(comparison["reference"]["seeds"])
+    lines = [
+        _reference_row(row, comparison["env_steps"], env_steps)
+        for comparison in comparisons
+        for row in [comparison["reference"], *comparison["rows"]]
+    ]
     smallest = [
         f"{2 / math.comb(len(row['seeds']) + theirs, theirs):.2g} at {len(row['seeds'])} and "
         f"{theirs} seeds"
+        for comparison in comparisons[:1]
+        for theirs in [len(comparison["reference"]["seeds"])]
         for row in comparison["rows"][:1]
     ]
     legend = (
@@ -336,6 +323,25 @@ def describe_reference(comparison: dict) -> str:
         + ".\n"
     )
     return text + _table(header, lines) + legend
+
+
+def _reference_row(row: dict, its_steps: list[int], env_steps: list[int]) -> list[str]:
+    at = dict(zip(its_steps, row["success_at"], strict=True))
+    p_value = row.get("p_value")
+    interval = (
+        "" if row["final_low"] is None else f" [{row['final_low']:.2f}, {row['final_high']:.2f}]"
+    )
+    return [
+        row["name"],
+        ", ".join(map(str, row["seeds"])),
+        *("-" if at.get(step) is None else f"{at[step]:.2f}" for step in env_steps),
+        ", ".join(f"{value:.1f}" for value in row["final"]),
+        f"{row['final_mean']:.2f}{interval}",
+        "-" if p_value is None else f"{p_value:.2f}",
+        {None: "-", True: "yes", False: "no"}[row.get("within")],
+        "-" if row["intervention_rate"] is None else f"{row['intervention_rate']:.3f}",
+        "-" if row["train_success"] is None else f"{row['train_success']:.2f}",
+    ]
 
 
 def _header(key: str, report: dict) -> str:

@@ -35,14 +35,14 @@ def make_report(
     out: Path | None = None,
     plots: bool = True,
     drawing: Callable[[str], AbstractContextManager] = lambda text: nullcontext(),
-    reference: Path | None = None,
+    references: Sequence[tuple[str | None, Path]] = (),
 ) -> Written:
     """The report of the runs in `results` (those `suite` plans, or the newest config of each
     label with `latest`), comparing every other algorithm with each of `vs` (default: the
-    suite's decide:), a `baseline` folder's intervals beside, another code's runs of the
-    experiment (a `reference` folder, report/reference.py) beside; written to `out`
-    (default: document.default_out). `drawing` wraps the drawing of the plots (a progress
-    display)."""
+    suite's decide:), a `baseline` folder's intervals beside, and other codes' runs of the
+    experiment beside (`references`: (algorithm label or None for all, folder), see
+    report/reference.py); written to `out` (default: document.default_out). `drawing` wraps
+    the drawing of the plots (a progress display)."""
     runs, notes = choose_runs(results, suite, latest)
     rounds = read_rounds(results)
     algorithms = sorted({run.summary.algorithm for run in runs})
@@ -53,8 +53,11 @@ def make_report(
     report = build_report(
         results, runs, planned, rounds, baseline_rows, notes, read_executions(results)
     )
-    if reference:
-        report["reference"] = compare_to_reference(read_reference(reference), runs)
+    if references:
+        report["references"] = [
+            compare_to_reference(read_reference(folder), runs, algorithm)
+            for algorithm, folder in references
+        ]
     out = out or default_out(results)
     drawn = []
     if plots:

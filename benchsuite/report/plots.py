@@ -11,8 +11,8 @@
 - success_vs_human_steps.png: success against the human steps each run has had so far
   (online and dataset);
 - human_share.png: the human's share of steps between evaluation points;
-- pvp_diagnostics.png: what PVP logs in train.csv (Q of human and agent actions, its losses,
-  the ratio in force), per task;
+- diagnostics.png: the train.csv columns each algorithm declares (`Algorithm.diagnostics`:
+  PVP's Q of human and agent actions, its losses, the ratio in force), per task;
 - success_per_ratio.png: final success per fixed human:agent ratio, per task;
 - human_noise.png: final success and S with eq. 7's bound against epsilon, one line per kappa.
 
@@ -36,7 +36,6 @@ from rliable import (
 )
 
 from benchsuite.algorithms import validate_algorithm
-from benchsuite.algorithms.pvp import PVP
 from benchsuite.errors import BadInput
 from benchsuite.files import read_csv_columns, read_curve, replacing
 from benchsuite.registry import ALGORITHMS
@@ -46,7 +45,6 @@ from benchsuite.report.stats import AGGREGATES, interval, performance_profile
 
 BAND_REPS = 1000
 """Bootstrap resamples of a curve's band at each evaluation point (seeded)."""
-DIAGNOSTICS = ("q_human", "q_agent", "td_loss", "proxy_loss", "bc_loss", "ratio")
 
 
 def write_plots(out: Path, runs: list[Run], report: dict) -> list[Path]:
@@ -64,7 +62,7 @@ def write_plots(out: Path, runs: list[Run], report: dict) -> list[Path]:
         figures.success_with_the_human(),
         figures.success_vs_human_steps(),
         figures.human_share(),
-        figures.pvp_diagnostics(),
+        figures.diagnostics(),
         figures.success_per_ratio(),
         figures.human_noise(),
     ]
@@ -297,24 +295,25 @@ class _Figures:
         labels = [label for label in self.labels if label in self.by_label(online)]
         return self._save(figure, "human_share.png", axes, labels)
 
-    def pvp_diagnostics(self) -> Path | None:
-        logged = [r for r in self.runs if _is_pvp(r.summary.algo)]
+    def diagnostics(self) -> Path | None:
+        logged = [r for r in self.runs if _diagnostics(r.summary.algo)]
         logs = {id(run): read_csv_columns(run.path / "train.csv") for run in logged}
         logged = [run for run in logged if logs[id(run)]]
         if not logged:
             return None
-        figure = Figure(figsize=(3.2 * len(DIAGNOSTICS), 2.8 * len(self.tasks)))
-        grid = figure.subplots(len(self.tasks), len(DIAGNOSTICS), squeeze=False)
+        keys = list(dict.fromkeys(k for run in logged for k in _diagnostics(run.summary.algo)))
+        figure = Figure(figsize=(3.2 * len(keys), 2.8 * len(self.tasks)))
+        grid = figure.subplots(len(self.tasks), len(keys), squeeze=False)
         for row, task in enumerate(self.tasks):
             for label, runs in self.by_label([r for r in logged if r.task == task]).items():
-                for column, key in enumerate(DIAGNOSTICS):
+                for column, key in enumerate(keys):
                     x, mean = _mean_log([logs[id(run)] for run in runs], key)
                     if x is not None:
                         grid[row][column].plot(x, mean, color=self.colors[label], linewidth=1)
-            for column, key in enumerate(DIAGNOSTICS):
+            for column, key in enumerate(keys):
                 grid[row][column].set(title=f"{task}: {key}", xlabel="env steps")
         labels = [label for label in self.labels if label in self.by_label(logged)]
-        return self._save(figure, "pvp_diagnostics.png", list(grid.ravel()), labels)
+        return self._save(figure, "diagnostics.png", list(grid.ravel()), labels)
 
     def success_per_ratio(self) -> Path | None:
         """Final success per fixed human:agent ratio (pvp counts as 1:1), when ratios vary."""
@@ -479,9 +478,9 @@ def _mean_log(logs: list[dict[str, np.ndarray]], key: str):
     return x, np.nanmean(np.array([s[:length] for s in series]), axis=0)
 
 
-def _is_pvp(algo: str) -> bool:
-    """A learner of the PVP family (its training log holds the diagnostics)."""
-    return algo in ALGORITHMS.names() and issubclass(ALGORITHMS.get(algo), PVP)
+def _diagnostics(algo: str) -> tuple[str, ...]:
+    """The training-log columns the algorithm declares for the report (none: unknown here)."""
+    return ALGORITHMS.get(algo).diagnostics if algo in ALGORITHMS else ()
 
 
 def _fixed_ratio(run: Run) -> float | None:

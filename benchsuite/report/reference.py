@@ -1,5 +1,6 @@
 """Another code's runs of the same experiment beside a results folder's (`report --reference
-DIR`): the literature's own curves, reproduced or not.
+[LABEL=]DIR`, repeatable): the literature's own curves, reproduced or not. With LABEL the
+reference stands beside that algorithm's runs only; without, beside every algorithm's.
 
 A reference folder holds `README.md` (its provenance; the first `# ` heading names it) and one
 curve file per seed, `seedN.csv`, with the columns of curve.csv that it has: at least
@@ -111,20 +112,23 @@ def _side(name: str, curves: list[dict[str, np.ndarray]], seeds: list[int], step
     }
 
 
-def compare_to_reference(reference: dict, runs: list[Run]) -> dict:
-    """The reference's row and one per label of the finished runs, each with the exact
-    unpaired p of its final success against the reference's, and whether its mean lies in
-    the reference's interval."""
+def compare_to_reference(reference: dict, runs: list[Run], algorithm: str | None = None) -> dict:
+    """The reference's row and one per label of the finished runs (of `algorithm` only, when
+    given), each with the exact unpaired p of its final success against the reference's, and
+    whether its mean lies in the reference's interval."""
     seeds = sorted(reference["curves"])
     curves = [reference["curves"][seed] for seed in seeds]
     steps = [int(step) for step in curves[0]["env_steps"]]
     theirs = _side(reference["name"], curves, seeds, steps)
     rows = []
-    for label in sorted({(run.summary.algorithm, run.summary.human or "") for run in runs}):
+    chosen = [run for run in runs if algorithm in (None, run.summary.algorithm)]
+    if not chosen:
+        raise BadInput(f"reference {reference['folder']}: no runs of algorithm {algorithm!r}")
+    for label in sorted({(run.summary.algorithm, run.summary.human or "") for run in chosen}):
         done = sorted(
             (
                 r
-                for r in runs
+                for r in chosen
                 if (r.summary.algorithm, r.summary.human or "") == label
                 and r.summary.status == "done"
             ),

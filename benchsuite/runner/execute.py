@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from benchsuite.devices import resolve_device
+from benchsuite.errors import BadInput
 from benchsuite.files import (
     Claim,
     append_json_line,
@@ -55,6 +56,19 @@ class RunOptions:
 
     device: str = "cpu"  # a --device name, resolved where the run computes (in repro.json)
     tensorboard: bool = True  # RUN_DIR/tensorboard/: the curve and training log as events
+
+
+def executor_device(executor: str, device: str) -> str:
+    """The --device the runs of `executor` compute on: Ray hides the GPUs from tasks that do
+    not ask for one, so its runs take the CPU."""
+    if executor != "ray":
+        return device
+    if device == "cuda":
+        raise BadInput(
+            "--device cuda: the Ray executor gives each run one CPU and no GPU "
+            "(allowed with --executor ray: auto, cpu)"
+        )
+    return "cpu"
 
 
 class RunInterrupted(Exception):

@@ -178,4 +178,4 @@ def _eval_goals(task_name: str, n: int) -> tuple[np.ndarray, ...]:
 
 
 for _name in ALL_V3_ENVIRONMENTS:
-    TASKS.add(_name, MetaWorldTask(_name))
+    TASKS.add(MetaWorldTask(_name))

@@ -141,6 +141,19 @@ def run_spec(
     return spec.as_dict()
 
 
+def session_budget(
+    env_steps: int, eval_episodes: int, human_steps: int | None, horizon: int | None
+) -> Budget:
+    """A session's budget: the agent plays its fixed goals alone at the start and the end."""
+    return Budget(
+        env_steps=env_steps,
+        eval_every=env_steps,
+        eval_episodes=eval_episodes,
+        human_steps=human_steps,
+        horizon=horizon,
+    )
+
+
 def check(task: Task, algorithm: AlgorithmConfig, name: str, datasets: Path) -> None:
     """Bad input before anything starts: a task without the schematic view's state, an
     algorithm with no human, a dataset that exists."""

@@ -121,4 +121,4 @@ class MetaDriveTask(Task):
             raise BadInput(reason)
 
 
-TASKS.add("metadrive-safe-v0", MetaDriveTask("metadrive-safe-v0", traffic_density=0.06))
+TASKS.add(MetaDriveTask("metadrive-safe-v0", traffic_density=0.06))
