@@ -52,6 +52,37 @@ figures it logs there included), env steps and resets, the human's decision at e
 (its expert and its rule, inside SharedControl), evaluation, and the rest (action selection,
 buffers, the session's own work)."""
 
+TIMED_PARTS = ("updates", "env", "evaluation")
+"""The parts a session times itself; SharedControl times the human inside "env"."""
+
+
+class Stopwatch:
+    """A run's wall time by TIME_PARTS: blocks timed into TIMED_PARTS, the human's seconds
+    moved out of "env", and "other" the rest of the wall time."""
+
+    def __init__(self):
+        self.started = time.perf_counter()
+        self.seconds = dict.fromkeys(TIMED_PARTS, 0.0)
+
+    @contextmanager
+    def timing(self, part: str):
+        """Adds the wall time of the block to `part`, one of TIMED_PARTS."""
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[part] += time.perf_counter() - start
+
+    def wall(self) -> float:
+        return time.perf_counter() - self.started
+
+    def parts(self, human_s: float, wall: float | None = None) -> dict[str, float]:
+        """The seconds of each of TIME_PARTS so far, `other` only when given the `wall`
+        seconds of the run so far; `human_s` is taken out of the env steps that hold it."""
+        measured = {**self.seconds, "env": self.seconds["env"] - human_s, "human": human_s}
+        parts = {part: measured[part] for part in TIME_PARTS if part in measured}
+        return parts if wall is None else {**parts, "other": wall - sum(parts.values())}
+
 
 @dataclass
 class RunResult:
@@ -78,7 +109,60 @@ class EndOnSuccess(gym.Wrapper):
         return obs, reward, terminated or bool(info["is_success"]), truncated, info
 
 
+def training_env(
+    task: Task, budget: Budget, seed: int, human: Human | None, record_episodes: bool
+) -> tuple[gym.Env, SharedControl | None, EpisodeRecorder | None]:
+    """The run's env stack, (outermost env, its SharedControl, its recorder): the task's env,
+    ending episodes at success if the budget says so, inside SharedControl with a human, and
+    recorded step by step with `record_episodes`. A recorded human replays its dataset
+    (preloaded by `train`); online it steps in only when it continues as a simulated human,
+    else it only judges (a human budget of 0)."""
+    env = task.make_env(seed, budget.horizon)
+    if budget.end_on_success:
+        env = EndOnSuccess(env)
+    control = None
+    if human is not None:
+        env = control = SharedControl(env, human, budget.human_steps if human.acts_online else 0)
+    if record_episodes and control is None:
+        raise ValueError("recording needs a human in the loop (the step record)")
+    recorder = EpisodeRecorder(env) if record_episodes else None
+    return recorder or env, control, recorder
+
+
+def curve_point(
+    env_steps: int,
+    played: list,
+    task: Task,
+    human_steps: int | None,
+    since: tuple[int, int],
+    ended: list[dict],
+    train_s: float,
+    extras: dict,
+) -> CurvePoint:
+    """A point of the curve: the evaluation's `played` episodes, the human's steps (None
+    without a human) and share since the previous point (`since`: its env and human steps),
+    and the success of the training episodes `ended` since then."""
+    steps_since = env_steps - since[0]
+    share = None
+    if human_steps is not None and steps_since:
+        share = (human_steps - since[1]) / steps_since
+    return CurvePoint(
+        env_steps=env_steps,
+        success=success_rate(played),
+        mean_return=mean_return(played),
+        human_steps=human_steps,
+        intervention_rate=share,
+        train_success=float(np.mean([e["success"] for e in ended])) if ended else None,
+        train_s=train_s,
+        cost=mean_cost(played) if task.has_cost else None,
+        extras=extras,
+    )
+
+
 class Session:
+    """One training run as its algorithm drives it (`TrainingSession`): the env stack, the
+    budget, the evaluation schedule, the episodes, the training log and the time parts."""
+
     def __init__(
         self,
         task: Task,
@@ -94,21 +178,11 @@ class Session:
         self.budget = budget
         self.algorithm = algorithm
         self.seed = seed
-        env = task.make_env(seed, budget.horizon)
-        if budget.end_on_success:
-            env = EndOnSuccess(env)
         self.human = human
-        self.control = None
-        # A recorded human replays its dataset (preloaded by `train`); online it steps in only
-        # when it continues as a simulated human, else it only judges (a human budget of 0).
+        self.env, self.control, self.recorder = training_env(
+            task, budget, seed, human, record_episodes
+        )
         self.recording = human.recording if human is not None else None
-        if human is not None:
-            cap = budget.human_steps if human.acts_online else 0
-            env = self.control = SharedControl(env, human, cap)
-        if record_episodes and self.control is None:
-            raise ValueError("recording needs a human in the loop (the step record)")
-        self.recorder = EpisodeRecorder(env) if record_episodes else None
-        self.env = self.recorder or env
         self.on_progress = on_progress  # called as (env steps, last success) now and then
         self.on_evaluation = on_evaluation  # called with each new point of the curve
         self.env_steps = 0
@@ -117,8 +191,7 @@ class Session:
         self.episodes: list[dict] = []
         self.train_cost = 0.0 if task.has_cost else None
         self._episode_return, self._episode_steps = 0.0, 0
-        self._started = time.perf_counter()
-        self.seconds = {"updates": 0.0, "env": 0.0, "evaluation": 0.0}  # the human's: control
+        self.stopwatch = Stopwatch()
         self._eval_env: gym.Env | None = None  # made at the first evaluation, kept for the others
         self._last_point = (0, 0, 0)  # (env steps, human steps, episodes) at the previous point
         with self.timing("env"):
@@ -126,15 +199,10 @@ class Session:
         self.env.action_space.seed(seed)
         algorithm.bind(task)
 
-    @contextmanager
     def timing(self, part: str):
         """Adds the wall time of the block to `part` of the run's breakdown: "updates",
         "env" or "evaluation"."""
-        start = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.seconds[part] += time.perf_counter() - start
+        return self.stopwatch.timing(part)
 
     @property
     def running(self) -> bool:
@@ -230,23 +298,16 @@ class Session:
                 self._eval_env,
             )
         human_steps = self.human_steps
-        train_s = time.perf_counter() - self._started - self.seconds["evaluation"]
-        steps_since = self.env_steps - self._last_point[0]
-        human_since = human_steps - self._last_point[1]
-        ended = self.episodes[self._last_point[2] :]
         self.curve.append(
-            CurvePoint(
-                env_steps=self.env_steps,
-                success=success_rate(results),
-                mean_return=mean_return(results),
-                human_steps=human_steps if self.human is not None else None,
-                intervention_rate=(human_since / steps_since if steps_since else None)
-                if self.human is not None
-                else None,
-                train_success=float(np.mean([e["success"] for e in ended])) if ended else None,
-                train_s=train_s,
-                cost=mean_cost(results) if self.task.has_cost else None,
-                extras=self.algorithm.curve_extras(),
+            curve_point(
+                self.env_steps,
+                results,
+                self.task,
+                human_steps if self.human is not None else None,
+                self._last_point[:2],
+                self.episodes[self._last_point[2] :],
+                self.stopwatch.wall() - self.stopwatch.seconds["evaluation"],
+                self.algorithm.curve_extras(),
             )
         )
         self._last_point = (self.env_steps, human_steps, len(self.episodes))
@@ -257,21 +318,12 @@ class Session:
         """The seconds of each of TIME_PARTS so far (`other` only when given the `wall`
         seconds of the run so far): the human's decisions are taken out of the env steps that
         hold them."""
-        human = self.control.human_s if self.control is not None else 0.0
-        parts = {
-            "updates": self.seconds["updates"],
-            "env": self.seconds["env"] - human,
-            "human": human,
-            "evaluation": self.seconds["evaluation"],
-        }
-        if wall is None:
-            return parts
-        return {**parts, "other": wall - sum(parts.values())}
+        return self.stopwatch.parts(self.control.human_s if self.control else 0.0, wall)
 
     def result(self, gamma: float = 0.99) -> RunResult:
         """The run's figures; evaluates the final policy first."""
         self._evaluate()
-        wall = time.perf_counter() - self._started
+        wall = self.stopwatch.wall()
         compliance = self.control.log.figures(gamma=gamma) if self.control is not None else None
         return RunResult(
             curve=self.curve,
@@ -279,7 +331,7 @@ class Session:
             compliance=compliance,
             env_steps=self.env_steps,
             wall_s=wall,
-            train_s=wall - self.seconds["evaluation"],
+            train_s=wall - self.stopwatch.seconds["evaluation"],
             time_s=self.time_parts(wall),
             episodes=self.episodes,
             dataset_human_steps=self.dataset_human_steps,
