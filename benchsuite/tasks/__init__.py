@@ -2,7 +2,8 @@
 
 import gymnasium as gym
 
-from benchsuite.tasks.base import Advice, Advisor, Expert, Task
+from benchsuite.tasks.advice import Advice, Advisor, Expert
+from benchsuite.tasks.base import Task
 
 
 def make_env(task: str, seed: int = 0, horizon: int | None = None) -> gym.Env:

@@ -13,7 +13,6 @@ Contract of the envs a task makes:
 
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -21,28 +20,8 @@ import gymnasium as gym
 import numpy as np
 
 from benchsuite.errors import BadInput
-
-Expert = Callable[[np.ndarray], np.ndarray]
-"""A scripted policy: observation in, an action inside the action box out."""
-
-
-@dataclass(frozen=True)
-class Advice:
-    """What the expert would do in one state: its action (inside the action box) and, for an
-    expert whose policy is a Gaussian, that Gaussian's std per action dimension."""
-
-    action: np.ndarray
-    std: np.ndarray | None = None
-
-    def draw(self, rng: np.random.Generator) -> np.ndarray:
-        """A draw from the expert's Gaussian, centred on its action, clipped to [-1, 1]."""
-        if self.std is None:
-            raise ValueError("a draw needs an expert with a Gaussian policy")
-        noise = self.std * rng.standard_normal(self.action.shape)
-        return np.clip(self.action + noise, -1.0, 1.0).astype(np.float32)
-
-
-Advisor = Callable[[np.ndarray], Advice]
+from benchsuite.tasks.advice import Advice, Advisor, Expert
+from benchsuite.tasks.checkpoint import read_policy
 
 
 class Task(ABC):
@@ -80,8 +59,6 @@ class Task(ABC):
         """The expert as the simulated human consults it: the task's own (a Gaussian expert
         overrides this), or the Gaussian policy of an SB3 PPO file (tasks/checkpoint.py)."""
         if checkpoint is not None:
-            from benchsuite.tasks.checkpoint import read_policy  # it builds on Advice, here
-
             policy = read_policy(Path(checkpoint))
             view = self.observation_view(policy.inputs, checkpoint)
             return lambda obs: policy.advise(view(obs))

@@ -22,7 +22,7 @@ import numpy as np
 import torch
 
 from benchsuite.errors import BadInput
-from benchsuite.tasks.base import Advice
+from benchsuite.tasks.advice import Advice
 
 ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
     "Tanh": np.tanh,

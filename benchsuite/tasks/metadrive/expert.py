@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchsuite.tasks.base import Advice
+from benchsuite.tasks.advice import Advice
 
 WEIGHTS = ("examples", "ppo_expert", "expert_weights.npz")
 LAYERS = ("fc_1", "fc_2", "fc_out")
