@@ -21,7 +21,11 @@ REPORTS = {
     "baselines/task-pilot": [],
     "baselines/paper-replication": ["--vs", "pvp"],
     "baselines/metadrive": ["--vs", "pvp"],
-    "baselines/metadrive-pvp4real-checkpoint": ["--reference", "baselines/external/pvp4real"],
+    "baselines/metadrive-pvp4real-checkpoint": [
+        *("--reference", "pvp4real=baselines/external/pvp4real"),
+        *("--reference", "hg_dagger=baselines/external/pvp4real-hg-dagger"),
+        *("--reference", "bc=baselines/external/pvp4real-bc"),
+    ],
     "baselines/pvp-forms": ["--vs", "pvp4real_bc20"],
     "baselines/default-pvp": [],
     "baselines/imitation-refits": [],
