@@ -18,7 +18,7 @@ from collections.abc import Callable, Iterator
 from importlib.metadata import entry_points
 from typing import Any
 
-from benchsuite.errors import UnknownName
+from benchsuite.errors import BadInput, UnknownName
 
 
 class Registry:
@@ -87,8 +87,8 @@ class Registry:
         for point in entry_points(group=self.group):
             origin = point.dist.name if point.dist else point.value
             obj = point.load()
-            if self.name_of(obj) != point.name:
-                raise ValueError(
+            if self.name_of(obj) != point.name:  # the user's install: bad input, exit 2
+                raise BadInput(
                     f"{origin}'s entry point {point.name!r} in {self.group} loads a {self.kind} "
                     f"named {self.name_of(obj)!r}: give the entry point that name"
                 )
