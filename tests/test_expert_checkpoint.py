@@ -87,6 +87,19 @@ def test_a_259_input_expert_reads_metadrive_s_observation_without_the_nearest_ve
     np.testing.assert_allclose(METADRIVE.make_advisor(path)(obs).action, mean, atol=1e-6)
 
 
+@needs_metadrive
+def test_a_259_input_expert_reads_the_lidar_task_s_observation_as_it_is(tmp_path):
+    path = tmp_path / "driver.zip"
+    model = _checkpoint(path, 259, 2)
+    obs = np.random.default_rng(2).random(259).astype(np.float32)
+    mean, _ = _sb3_gaussian(model, obs)
+    lidar = TASKS.get("metadrive-safe-lidar-v0")
+    np.testing.assert_allclose(lidar.make_advisor(path)(obs).action, mean, atol=1e-6)
+    _checkpoint(tmp_path / "full.zip", 275, 2)
+    with pytest.raises(BadInput, match=r"full.zip reads 275 observation values; .* gives 259$"):
+        lidar.make_advisor(tmp_path / "full.zip")
+
+
 def test_an_expert_of_another_observation_is_bad_input(tmp_path):
     path = tmp_path / "other.zip"
     _checkpoint(path, 12, 4)

@@ -21,6 +21,7 @@ from benchsuite.evaluation import evaluate, evaluation_env, run_episode
 from benchsuite.inspection import inspect_human
 from benchsuite.registry import TASKS
 from benchsuite.tasks.metadrive import EVAL_START, TRAINING_SCENARIOS
+from benchsuite.tasks.metadrive.env import WITHOUT_VEHICLES
 
 TASK = TASKS.get("metadrive-safe-v0")
 needs_metadrive = pytest.mark.skipif(
@@ -188,6 +189,41 @@ def test_a_tiny_pvp_run_completes_with_the_cost_beside_the_violations(tmp_path):
     lines = (tmp_path / "results" / "md" / "report" / "report.md").read_text().splitlines()
     header = next(line for line in lines if line.startswith("| algorithm"))
     assert "| S | eq.7 held | eq.7 held (discounted) | cost (train) | cost (eval) |" in header
+
+
+@needs_metadrive
+def test_the_lidar_task_observes_the_values_without_the_nearest_vehicles():
+    """metadrive-safe-lidar-v0 (PVP4Real's observation) plays the same scenario as
+    metadrive-safe-v0 and observes its 275 values less the 16 of the nearest vehicles."""
+    lidar = TASKS.get("metadrive-safe-lidar-v0")
+    full_env, lidar_env = TASK.make_env(seed=0), lidar.make_env(seed=0)
+    assert lidar_env.observation_space.shape == (len(WITHOUT_VEHICLES),) == (259,)
+    try:
+        full, _ = full_env.reset(seed=0, options={"goal": EVAL_START})
+        seen, _ = lidar_env.reset(seed=0, options={"goal": EVAL_START})
+        for _ in range(30):
+            np.testing.assert_allclose(seen, full[WITHOUT_VEHICLES], atol=1e-6)
+            full = full_env.step(np.array([0.1, 0.6]))[0]
+            seen = lidar_env.step(np.array([0.1, 0.6]))[0]
+    finally:
+        full_env.close()
+        lidar_env.close()
+
+
+@needs_metadrive
+def test_the_lidar_task_s_human_needs_an_expert_that_reads_its_observation(tmp_path):
+    path = tmp_path / "lidar.yaml"
+    path.write_text(
+        "name: lidar\nseeds: 1\nbudget: {env_steps: 10, eval_every: 5, eval_episodes: 1}\n"
+        "tasks: [metadrive-safe-lidar-v0]\nhumans:\n  h: {model: simulated}\n"
+        "algorithms:\n  pvp: {algo: pvp}\n"
+    )
+    done = run_cli("validate", str(path))
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert (
+        "metadrive-safe-lidar-v0 observes 259 values; MetaDrive's expert reads 275: give the "
+        "human an expert that reads 259 (expert: {checkpoint: PATH})" in flat(done.stderr)
+    )
 
 
 @needs_metadrive

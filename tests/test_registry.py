@@ -113,8 +113,8 @@ def test_unknown_name_in_an_empty_or_long_registry(widgets):
 
 def test_builtin_tasks_are_the_50_metaworld_v3_tasks_and_metadrive_s_safe_driving():
     names = TASKS.names()
-    assert len(names) == 51
-    assert set(names) == {*ALL_V3_ENVIRONMENTS, "metadrive-safe-v0"}
+    assert len(names) == 52
+    assert set(names) == {*ALL_V3_ENVIRONMENTS, "metadrive-safe-v0", "metadrive-safe-lidar-v0"}
     assert all(TASKS.origin(name) == "benchsuite" for name in names)
     assert TASKS.get("reach-v3").name == "reach-v3"
     with pytest.raises(UnknownName, match="did you mean 'reach-v3'"):
@@ -187,8 +187,8 @@ def test_plugin_entries_are_listed_with_their_origin(plugin_site):
     assert task["origin"] == PLUGIN_DIST
     assert task["summary"] == "point-mass task, horizon 50"
 
-    # The plugin's task comes on top of the 51 built-in ones, which keep their origin.
-    assert len(entries["tasks"]) == 52
+    # The plugin's task comes on top of the 52 built-in ones, which keep their origin.
+    assert len(entries["tasks"]) == 53
     assert entries["tasks"]["reach-v3"]["origin"] == "benchsuite"
 
 
@@ -196,7 +196,7 @@ def test_plugin_entries_are_not_seen_without_the_plugin():
     result = _run_with_plugin(None, ["-m", "benchsuite.cli", "list", "--json"])
     assert result.returncode == 0, result.stderr
     tasks = [entry["name"] for entry in json.loads(result.stdout)["tasks"]]
-    assert "point-reach" not in tasks and len(tasks) == 51
+    assert "point-reach" not in tasks and len(tasks) == 52
 
 
 PLUGIN_TASK_CHECK = textwrap.dedent(

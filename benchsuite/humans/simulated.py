@@ -170,6 +170,8 @@ def on_task(config: SimulatedHumanConfig, task: Task) -> SimulatedHumanConfig:
         )
     if config.expert is not None:
         task.make_advisor(checkpoint_path(config.expert))  # reads the file, checks its inputs
+    else:
+        task.require_own_expert()
     return config.model_copy(update={"rule": rule})
 
 

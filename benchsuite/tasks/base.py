@@ -76,6 +76,9 @@ class Task(ABC):
             )
         return lambda obs: obs
 
+    def require_own_expert(self) -> None:
+        """Bad input when the task's own expert cannot advise on its observations."""
+
     def unavailable(self) -> str | None:
         """Why the task cannot run here (a missing optional dependency), or None."""
         return None

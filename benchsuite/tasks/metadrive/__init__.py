@@ -14,6 +14,10 @@ the PVP reference's settings; installed by the `metadrive` extra
   vehicles, PVP4Real's); the simulated human's default rule is `density`, PVP4Real's trigger
   (the expert's density at the agent's action below 0.05).
 
+`metadrive-safe-lidar-v0` is the same task observed as PVP4Real's env observes it: MetaDrive's
+default lidar, without the nearest vehicles (259 values). MetaDrive's expert cannot read that,
+so its human names an expert checkpoint that does.
+
 The task registers without MetaDrive installed; using it without the extra is bad input.
 """
 
@@ -46,8 +50,9 @@ class MetaDriveTask(Task):
     has_cost = True
     gaussian_expert = True
 
-    def __init__(self, name: str, traffic_density: float):
+    def __init__(self, name: str, traffic_density: float, nearest_vehicles: int = 4):
         self.name = name
+        self.lidar = {"num_lasers": 240, "distance": 50, "num_others": nearest_vehicles}
         # One MetaDrive config covers the training and the evaluation scenarios; which one an
         # episode plays is the env's choice (env.py). MetaDrive builds each map when first used.
         self.config = {
@@ -55,7 +60,7 @@ class MetaDriveTask(Task):
             "num_scenarios": EVAL_START + MAX_EVAL_SCENARIOS - TRAINING_SCENARIOS.start,
             "traffic_density": traffic_density,
             "out_of_route_done": True,
-            "vehicle_config": {"lidar": {"num_lasers": 240, "distance": 50, "num_others": 4}},
+            "vehicle_config": {"lidar": self.lidar},
         }
 
     def unavailable(self) -> str | None:
@@ -86,23 +91,41 @@ class MetaDriveTask(Task):
         self._require()
         if checkpoint is not None:
             return super().make_advisor(checkpoint)
+        self.require_own_expert()
         from benchsuite.tasks.metadrive.expert import advise
 
         return advise
 
     def observation_view(self, size: int, checkpoint: Path) -> Callable[[np.ndarray], np.ndarray]:
-        """275 values as they are; 259 for an expert trained without the nearest vehicles
-        (MetaDrive's default lidar, PVP4Real's env): the ego state and the lidar beams."""
+        """The task's own values as they are; of the 275 with the nearest vehicles, the 259
+        without them for an expert trained so (MetaDrive's default lidar, PVP4Real's env)."""
         from benchsuite.tasks.metadrive.env import OBSERVATION_SIZE, WITHOUT_VEHICLES
 
-        if size == OBSERVATION_SIZE:
+        observed = self.observation_size()
+        if size == observed:
             return lambda obs: obs
-        if size == len(WITHOUT_VEHICLES):
+        if observed == OBSERVATION_SIZE and size == len(WITHOUT_VEHICLES):
             return lambda obs: np.asarray(obs)[WITHOUT_VEHICLES]
+        also = " or 259 without the nearest vehicles" if observed == OBSERVATION_SIZE else ""
         raise BadInput(
             f"expert checkpoint {checkpoint} reads {size} observation values; {self.name} "
-            f"gives {OBSERVATION_SIZE}, or {len(WITHOUT_VEHICLES)} without the nearest vehicles"
+            f"gives {observed}{also}"
         )
+
+    def observation_size(self) -> int:
+        from benchsuite.tasks.metadrive.env import observation_size
+
+        return observation_size(self.lidar)
+
+    def require_own_expert(self) -> None:
+        from benchsuite.tasks.metadrive.env import OBSERVATION_SIZE
+
+        if self.observation_size() != OBSERVATION_SIZE:
+            raise BadInput(
+                f"{self.name} observes {self.observation_size()} values; MetaDrive's expert "
+                f"reads {OBSERVATION_SIZE}: give the human an expert that reads "
+                f"{self.observation_size()} (expert: {{checkpoint: PATH}})"
+            )
 
     def make_expert(self) -> Expert:
         advisor = self.make_advisor()
@@ -112,7 +135,8 @@ class MetaDriveTask(Task):
         reason = self.unavailable()
         return (
             f"{self.family} safe driving, traffic {self.config['traffic_density']}, "
-            f"horizon {self.default_horizon}" + (f" ({reason})" if reason else "")
+            f"{self.observation_size()} observed values, horizon {self.default_horizon}"
+            + (f" ({reason})" if reason else "")
         )
 
     def _require(self) -> None:
@@ -122,3 +146,4 @@ class MetaDriveTask(Task):
 
 
 TASKS.add(MetaDriveTask("metadrive-safe-v0", traffic_density=0.06))
+TASKS.add(MetaDriveTask("metadrive-safe-lidar-v0", traffic_density=0.06, nearest_vehicles=0))

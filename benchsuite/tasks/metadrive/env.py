@@ -21,12 +21,20 @@ import numpy as np
 
 from benchsuite.tasks.metadrive import simulator
 
+EGO_VALUES = 19
+"""Ego-state and navigation values, first in MetaDrive's LidarStateObservation; then 4 values
+for each of the nearest vehicles, then one per lidar beam."""
 OBSERVATION_SIZE = 275
-"""19 ego-state and navigation values, 4 nearest vehicles x 4 values, 240 lidar beams (in that
-order: MetaDrive's LidarStateObservation)."""
-WITHOUT_VEHICLES = np.r_[0:19, 35:OBSERVATION_SIZE]
-"""The 259 values of the observation with MetaDrive's default lidar (no nearest vehicles)."""
+"""The observation with 240 beams and the 4 nearest vehicles (MetaDrive's PPO expert's)."""
+WITHOUT_VEHICLES = np.r_[0:EGO_VALUES, EGO_VALUES + 16 : OBSERVATION_SIZE]
+"""Of those, the 259 values of the observation without the nearest vehicles (MetaDrive's
+default lidar, PVP4Real's env)."""
 ANSWER_TIMEOUT_S = 300  # a start (about 3 s) or a step (milliseconds); longer means stuck
+
+
+def observation_size(lidar: dict) -> int:
+    """The number of values MetaDrive observes with the lidar settings `lidar`."""
+    return EGO_VALUES + 4 * lidar["num_others"] + lidar["num_lasers"]
 
 
 class MetaDriveEnv(gym.Env):
@@ -38,7 +46,8 @@ class MetaDriveEnv(gym.Env):
         start = config["start_seed"]
         self._playable = range(start, start + config["num_scenarios"])
         self.horizon = horizon
-        self.observation_space = gym.spaces.Box(0.0, 1.0, (OBSERVATION_SIZE,), np.float32)
+        size = observation_size(config["vehicle_config"]["lidar"])
+        self.observation_space = gym.spaces.Box(0.0, 1.0, (size,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
         self._scenario_rng = np.random.default_rng(seed)
         self._connection: Connection | None = None
