@@ -7,60 +7,13 @@ its dataset's content hash, so the datasets must exist to plan) and the package 
 Display names (the suite's labels for algorithms and humans) are not hashed.
 """
 
-import hashlib
-import json
-from dataclasses import dataclass
-
 from pydantic import BaseModel
 
-from benchsuite import __version__
 from benchsuite.algorithms import algorithm_class, validate_algorithm
 from benchsuite.algorithms.base import AlgorithmConfig
-from benchsuite.budget import Budget
 from benchsuite.config import Suite
 from benchsuite.humans import human_class
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    suite: str
-    task: str
-    algorithm: str  # the suite's name for the algorithm configuration
-    algorithm_config: dict
-    human: str | None  # the suite's name for the human; None when the algorithm uses none
-    human_config: dict | None
-    seed: int
-    budget: dict
-
-    def resolved(self) -> dict:
-        """What the run's result depends on (hashed) plus its labels."""
-        return {
-            "task": self.task,
-            "seed": self.seed,
-            "budget": self.budget,
-            "algorithm": self.algorithm_config,
-            "human": self.human_config,
-            "benchsuite": __version__,
-        }
-
-    @property
-    def digest(self) -> str:
-        text = json.dumps(self.resolved(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()
-
-    @property
-    def run_id(self) -> str:
-        human = self.human or "no-human"
-        return f"{self.task}.{self.algorithm}.{human}.s{self.seed}-{self.digest[:10]}"
-
-    def as_dict(self) -> dict:
-        return {
-            "suite": self.suite,
-            "run_id": self.run_id,
-            "algorithm_name": self.algorithm,
-            "human_name": self.human,
-            **self.resolved(),
-        }
+from benchsuite.records import RunSpec
 
 
 def _full_human(spec: dict, task: str) -> dict:
@@ -82,22 +35,21 @@ def plan(suite: Suite) -> list[RunSpec]:
                 if uses_human
                 else [(None, None)]
             )
-            recorded = budget.for_algorithm(uses_human).recorded()
+            decided = budget.for_algorithm(uses_human)
             for human, human_config in humans:
                 for seed in suite.seed_list:
                     runs.append(
-                        RunSpec(suite.name, task, name, config, human, human_config, seed, recorded)
+                        RunSpec(suite.name, task, name, config, human, human_config, seed, decided)
                     )
     return runs
 
 
-def run_configs(spec: dict) -> tuple[AlgorithmConfig, BaseModel | None, Budget]:
-    """The validated algorithm, human and budget configs of a planned run's spec (`as_dict`).
-    `plan` validated them; this is their one re-validation, where the spec arrives in a worker
-    process (or a Ray task) as plain data (and spec.yaml records it)."""
-    human = spec["human"]
+def run_configs(spec: RunSpec) -> tuple[AlgorithmConfig, BaseModel | None]:
+    """The validated algorithm and human configs of a planned run. `plan` validated them;
+    this is their one re-validation, where the spec arrives in a worker process (or a Ray
+    task) with its configs as plain data (and spec.yaml records them)."""
+    human = spec.human_config
     return (
-        validate_algorithm(spec["algorithm"]),
+        validate_algorithm(spec.algorithm_config),
         None if human is None else human_class(human).Config.model_validate(human),
-        Budget(**spec["budget"]),
     )

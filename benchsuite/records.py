@@ -1,7 +1,8 @@
-"""The records a run makes, one typed definition each: a point of its learning curve (a row of
-curve.csv, what `on_evaluation` sees) and its summary (summary.json). Training builds the curve
-points, the runner the summary from them; the report, studies and the runner's display read
-the typed objects. docs/suites.md ("Per run") describes the same fields.
+"""The records a run makes, one typed definition each: its spec (spec.yaml, what planning
+decided), a point of its learning curve (a row of curve.csv, what `on_evaluation` sees) and
+its summary (summary.json). Planning builds the spec, training the curve points, the runner
+the summary from them; the report, studies and the runner's display read the typed objects.
+docs/suites.md ("Per run") describes the same fields.
 
 Pydantic, frozen: a summary is read back from files that older versions wrote (validated,
 migrated), as the project's other schemas are; both records are values, never changed.
@@ -11,13 +12,87 @@ not apply, `error` only for a failed run; curve.csv has a column per field of th
 `cost` only on a task with a safety cost, then the algorithm's extras.
 """
 
+import hashlib
+import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from benchsuite import __version__
+from benchsuite.budget import Budget
 from benchsuite.files import read_json, write_csv, write_json
 from benchsuite.located import validate
+
+LABELS_BEFORE = {"algorithm_name": "algorithm_label", "human_name": "human_label"}
+"""The label keys of spec.yaml files written before the glossary, and their names now."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One planned run: the suite's labels of its algorithm and human with their full configs
+    (plain data, as spec.yaml holds them), its task, seed and budget, and the package version
+    that planned it."""
+
+    suite: str
+    task: str
+    algorithm_label: str
+    algorithm_config: dict
+    human_label: str | None  # None when the algorithm uses no human
+    human_config: dict | None
+    seed: int
+    budget: Budget
+    version: str = __version__
+
+    def resolved(self) -> dict:
+        """What the run's result depends on: hashed into its id."""
+        return {
+            "task": self.task,
+            "seed": self.seed,
+            "budget": self.budget.recorded(),
+            "algorithm": self.algorithm_config,
+            "human": self.human_config,
+            "benchsuite": self.version,
+        }
+
+    @property
+    def digest(self) -> str:
+        text = json.dumps(self.resolved(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    @property
+    def run_id(self) -> str:
+        human = self.human_label or "no-human"
+        return f"{self.task}.{self.algorithm_label}.{human}.s{self.seed}-{self.digest[:10]}"
+
+    def as_record(self) -> dict:
+        """The content of the run's spec.yaml."""
+        return {
+            "suite": self.suite,
+            "run_id": self.run_id,
+            "algorithm_label": self.algorithm_label,
+            "human_label": self.human_label,
+            **self.resolved(),
+        }
+
+    @classmethod
+    def from_record(cls, record: dict) -> "RunSpec":
+        """The run of a spec.yaml's content, of this version or an earlier one
+        (LABELS_BEFORE)."""
+        record = {LABELS_BEFORE.get(key, key): value for key, value in record.items()}
+        return cls(
+            suite=record["suite"],
+            task=record["task"],
+            algorithm_label=record["algorithm_label"],
+            algorithm_config=record["algorithm"],
+            human_label=record["human_label"],
+            human_config=record["human"],
+            seed=record["seed"],
+            budget=Budget.model_validate(record["budget"]),
+            version=record["benchsuite"],
+        )
+
 
 SUMMARY_FILE = "summary.json"
 CURVE_FILE = "curve.csv"
@@ -108,16 +183,16 @@ class RunSummary(BaseModel):
     error: str | None = None  # a failed run's error (the key only in a failed run's file)
 
     @classmethod
-    def of_spec(cls, spec: dict, status: Status, **figures) -> "RunSummary":
-        """The summary of the run `spec` describes (RunSpec.as_dict()) with `figures`."""
+    def of_spec(cls, spec: RunSpec, status: Status, **figures) -> "RunSummary":
+        """The summary of the run `spec` describes, with `figures`."""
         return cls(
-            run_id=spec["run_id"],
-            suite=spec["suite"],
-            algorithm=spec["algorithm_name"],
-            algo=spec["algorithm"]["algo"],
-            task=spec["task"],
-            human=spec["human_name"],
-            seed=spec["seed"],
+            run_id=spec.run_id,
+            suite=spec.suite,
+            algorithm=spec.algorithm_label,
+            algo=spec.algorithm_config["algo"],
+            task=spec.task,
+            human=spec.human_label,
+            seed=spec.seed,
             status=status,
             **figures,
         )

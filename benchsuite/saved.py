@@ -1,8 +1,8 @@
 """A finished run's saved policy, loaded and evaluated again (`benchsuite evaluate`):
 
-    algorithm, task, budget = load_policy(Path("results/bench/RUN_ID"))  # budget: a Budget
+    algorithm, task, spec = load_policy(Path("results/bench/RUN_ID"))  # spec: a RunSpec
     episodes, seconds = evaluate_saved(Path("results/bench/RUN_ID"))  # as its last evaluation
-    goals = saved_goals(Path("results/bench/RUN_ID"), task, budget, 3, "train")
+    goals = saved_goals(task, spec, 3, "train")
     curve = read_curve(Path("results/bench/RUN_ID"))  # benchsuite.files: its columns
 
 `evaluate_saved` plays the run's fixed evaluation goals with its budget's horizon and
@@ -25,48 +25,49 @@ from benchsuite.algorithms.base import CPU, Algorithm
 from benchsuite.budget import Budget
 from benchsuite.errors import BadInput
 from benchsuite.evaluation import Episode, evaluate, evaluation_env, run_episode
+from benchsuite.records import RunSpec
 from benchsuite.registry import TASKS
 from benchsuite.tasks import Task
 
 POLICY_FILES = ("model.pt", "model.zip")
 
 
-def read_spec(run_dir: Path) -> dict:
+def read_spec(run_dir: Path) -> RunSpec:
     """The run's spec.yaml (its task, algorithm, human, budget and seed)."""
     spec_file = run_dir / "spec.yaml"
     if not spec_file.is_file():
         raise BadInput(f"{run_dir}: not a run folder (it has no spec.yaml)")
-    return yaml.safe_load(spec_file.read_text())
+    return RunSpec.from_record(yaml.safe_load(spec_file.read_text()))
 
 
-def load_policy(run_dir: Path, device: torch.device = CPU) -> tuple[Algorithm, Task, Budget]:
-    """(the run's algorithm with its final policy loaded, its task, its budget as recorded)."""
+def load_policy(run_dir: Path, device: torch.device = CPU) -> tuple[Algorithm, Task, RunSpec]:
+    """(the run's algorithm with its final policy loaded, its task, its spec)."""
     spec = read_spec(run_dir)
     if not any((run_dir / name).is_file() for name in POLICY_FILES):
         raise BadInput(
             f"{run_dir}: no saved policy ({' or '.join(POLICY_FILES)}): the run has not "
             "finished, or its folder was copied without model files (as baselines/ are)"
         )
-    task = TASKS.get(spec["task"])
-    env = evaluation_env(task, spec["budget"].get("horizon"))
+    task = TASKS.get(spec.task)
+    env = evaluation_env(task, spec.budget.horizon)
     spaces = env.observation_space, env.action_space
     env.close()
-    algorithm = make_algorithm(spec["algorithm"], *spaces, spec["seed"], device=device)
+    algorithm = make_algorithm(spec.algorithm_config, *spaces, spec.seed, device=device)
     algorithm.load(run_dir / "model")
     algorithm.bind(task)
-    return algorithm, task, Budget.model_validate(spec["budget"])
+    return algorithm, task, spec
 
 
 Goals = Literal["fixed", "train"]
 
 
-def saved_goals(run_dir: Path, task: Task, budget: Budget, count: int, goals: Goals) -> list:
+def saved_goals(task: Task, spec: RunSpec, count: int, goals: Goals) -> list:
     """The first `count` goals to play a saved policy on: the task's fixed evaluation goals,
     or with goals="train" the first a training env seeded like the run's draws."""
     if goals == "fixed":
         return task.eval_goals(count)
     drawn: list[np.ndarray] = []
-    with contextlib.closing(task.make_env(read_spec(run_dir)["seed"], budget.horizon)) as env:
+    with contextlib.closing(task.make_env(spec.seed, spec.budget.horizon)) as env:
         for _ in range(count):
             env.reset()
             drawn.append(env.unwrapped.goal)  # type: ignore[attr-defined]
@@ -91,14 +92,12 @@ def evaluate_saved(
     `until_success` (default: the run's eval_until_success), to its first success. One torch
     thread, as a run's."""
     torch.set_num_threads(1)
-    algorithm, task, budget = load_policy(run_dir)
+    algorithm, task, spec = load_policy(run_dir)
+    budget = spec.budget
     until_success = plays_until_success(budget, until_success)
     count = episodes or budget.eval_episodes
     horizon = budget.horizon
-    if goals == "fixed":
-        env = evaluation_env(task, horizon)
-    else:
-        env = task.make_env(read_spec(run_dir)["seed"], horizon)
+    env = evaluation_env(task, horizon) if goals == "fixed" else task.make_env(spec.seed, horizon)
     with contextlib.closing(env):
         start = time.perf_counter()
         if goals == "fixed":

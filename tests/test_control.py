@@ -149,6 +149,7 @@ def test_stock_sb3_td3_trains_inside_shared_control():
 
 def test_the_curve_holds_the_training_episodes_success_with_the_human_beside_the_agent_s():
     from benchsuite.budget import Budget
+    from benchsuite.records import RunSpec
     from benchsuite.runner.execute import run_summary
     from benchsuite.training import train
 
@@ -159,15 +160,7 @@ def test_the_curve_holds_the_training_episodes_success_with_the_human_beside_the
         ended = [e["success"] for e in result.episodes if start < e["env_steps"] <= end]
         assert ended and point.train_success == np.mean(ended)
     assert result.curve[0].train_success is None  # no episode has ended before training
-    spec = {
-        "run_id": "r",
-        "suite": "t",
-        "algorithm_name": "bc",
-        "algorithm": {"algo": "bc"},
-        "task": "reach-v3",
-        "human_name": "h",
-        "seed": 0,
-    }
+    spec = RunSpec("t", "reach-v3", "bc", {"algo": "bc"}, "h", {"model": "simulated"}, 0, budget)
     summary = run_summary(spec, result)
     final = result.curve[-1]
     assert summary.train_success == final.train_success

@@ -5,14 +5,17 @@ import json
 from pathlib import Path
 
 import pytest
+import yaml
 from pydantic import ValidationError
 
+from benchsuite.budget import Budget
 from benchsuite.errors import BadInput
 from benchsuite.files import write_json
 from benchsuite.records import (
     KEYS_WHERE_SET,
     SUMMARY_FIGURES,
     CurvePoint,
+    RunSpec,
     RunSummary,
     read_summary,
     write_curve,
@@ -36,6 +39,29 @@ def test_every_committed_summary_loads_and_todays_round_trip_byte_for_byte(tmp_p
     assert current > 100
 
 
+SPECS = sorted(BASELINES.glob("**/spec.yaml"))
+
+
+def test_every_committed_spec_reads_as_the_run_it_names():
+    """Every committed spec.yaml (labels written as `algorithm_name`, `human_name` before
+    the glossary) reads as a RunSpec whose id is its own and its folder's."""
+    assert len(SPECS) > 300
+    for path in SPECS:
+        record = yaml.safe_load(path.read_text())
+        spec = RunSpec.from_record(record)
+        assert spec.run_id == record["run_id"] == path.parent.name, path
+        assert isinstance(spec.budget, Budget)
+
+
+def test_a_spec_is_written_with_its_labels_and_reads_back_equal():
+    budget = Budget(env_steps=100, eval_every=50, horizon=20)
+    spec = RunSpec("t", "reach-v3", "pvp", {"algo": "pvp"}, "careful", {"epsilon": 0.1}, 3, budget)
+    record = spec.as_record()
+    assert record["algorithm_label"] == "pvp" and record["human_label"] == "careful"
+    assert "algorithm_name" not in record
+    assert RunSpec.from_record(yaml.safe_load(yaml.safe_dump(record))) == spec
+
+
 def test_an_old_summary_loads_migrated():
     """Before total_human_steps (and the discounted figures, time_s) existed."""
     folder = BASELINES / "task-pilot" / "door-open-v3.bc.imperfect.s100-e0117e8a25"
@@ -51,15 +77,8 @@ def test_an_old_summary_loads_migrated():
 def test_a_summary_file_has_the_fields_in_order_with_nulls_and_some_keys_only_where_set(
     tmp_path,
 ):
-    spec = {
-        "run_id": "reach-v3.pvp.careful.s0-0123456789",
-        "suite": "t",
-        "algorithm_name": "pvp",
-        "algorithm": {"algo": "pvp"},
-        "task": "reach-v3",
-        "human_name": "careful",
-        "seed": 0,
-    }
+    budget = Budget(env_steps=100, eval_every=50)
+    spec = RunSpec("t", "reach-v3", "pvp", {"algo": "pvp"}, "careful", {}, 0, budget)
     failed = RunSummary.of_spec(spec, "failed", wall_s=1.5, error="ValueError: no")
     data = failed.to_file()
     always = [key for key in SUMMARY_FIGURES if key not in KEYS_WHERE_SET]

@@ -8,6 +8,9 @@ import yaml
 from conftest import run_cli
 from scipy.stats import trim_mean
 
+from benchsuite.budget import Budget
+from benchsuite.records import RunSpec
+
 TASKS = ["reach-v3", "drawer-close-v3", "door-open-v3"]
 SEEDS = [0, 1, 2, 3]
 
@@ -51,18 +54,18 @@ def write_run(folder, summary: dict, algorithm: dict, started: str = "2026-12-16
     run = folder / summary["run_id"]
     run.mkdir(parents=True, exist_ok=True)
     (run / "summary.json").write_text(json.dumps(summary))
-    spec = {
-        "run_id": summary["run_id"],
-        "algorithm_name": summary["algorithm"],
-        "human_name": summary["human"],
-        "task": summary["task"],
-        "seed": summary["seed"],
-        "budget": {"env_steps": 100},
-        "algorithm": algorithm,
-        "human": {"model": "simulated", "epsilon": 0.0, "kappa": 0.0},
-        "benchsuite": "0.1.0",
-    }
-    (run / "spec.yaml").write_text(yaml.safe_dump(spec))
+    spec = RunSpec(
+        summary["suite"],
+        summary["task"],
+        summary["algorithm"],
+        algorithm,
+        summary["human"],
+        {"model": "simulated", "epsilon": 0.0, "kappa": 0.0},
+        summary["seed"],
+        Budget(env_steps=100, eval_every=50),
+        version="0.1.0",
+    )
+    (run / "spec.yaml").write_text(yaml.safe_dump(spec.as_record()))
     (run / "repro.json").write_text(json.dumps({"started": started}))
 
 
@@ -172,12 +175,19 @@ def test_humans_that_differ_in_noise_get_the_success_and_violations_plot(tmp_pat
                     folder = tmp_path / run_id
                     folder.mkdir()
                     human = {"model": "simulated", "epsilon": epsilon, "kappa": kappa}
-                    spec = {
-                        "algorithm": {"algo": algorithm},
-                        "human": human,
-                        "budget": {"env_steps": 10},
-                    }
-                    (folder / "spec.yaml").write_text(yaml.safe_dump(spec))
+                    budget = Budget(env_steps=10, eval_every=10)
+                    label = f"e{epsilon}k{kappa}"
+                    spec = RunSpec(
+                        "noise",
+                        "reach-v3",
+                        algorithm,
+                        {"algo": algorithm},
+                        label,
+                        human,
+                        seed,
+                        budget,
+                    )
+                    (folder / "spec.yaml").write_text(yaml.safe_dump(spec.as_record()))
                     (folder / "curve.csv").write_text(
                         "env_steps,success,return,human_steps\n0,0.0,1.0,0\n10,1.0,2.0,5\n"
                     )

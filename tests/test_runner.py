@@ -98,16 +98,16 @@ def test_plan_ids_are_stable_across_processes_and_hash_only_what_matters(tmp_pat
 def test_end_on_success_unset_is_on_for_human_learners_and_off_for_td3(tmp_path):
     path = _suite(tmp_path, "pvp: {algo: pvp}\nbc: {algo: bc}\ntd3: {algo: td3}\n")
     runs = plan(load_suite(path))
-    decided = {run.algorithm: run.budget["end_on_success"] for run in runs}
+    decided = {run.algorithm_label: run.budget.end_on_success for run in runs}
     assert decided == {"pvp": True, "bc": True, "td3": False}
     # a suite's own word wins, for every algorithm
     for value in (True, False):
         runs = plan(load_suite(path, [f"budget.end_on_success={str(value).lower()}"]))
-        assert {run.budget["end_on_success"] for run in runs} == {value}
+        assert {run.budget.end_on_success for run in runs} == {value}
     # the decided default hashes as the same word written out: the same run ids
     explicit = plan(load_suite(path, ["budget.end_on_success=true"]))
-    assert [r.run_id for r in plan(load_suite(path)) if r.algorithm == "pvp"] == [
-        r.run_id for r in explicit if r.algorithm == "pvp"
+    assert [r.run_id for r in plan(load_suite(path)) if r.algorithm_label == "pvp"] == [
+        r.run_id for r in explicit if r.algorithm_label == "pvp"
     ]
 
 

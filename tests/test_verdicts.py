@@ -23,7 +23,7 @@ from test_report import report_json
 
 from benchsuite.config import Comparison, load_suite
 from benchsuite.plan import plan
-from benchsuite.records import RunSummary
+from benchsuite.records import RunSpec, RunSummary
 from benchsuite.report.comparisons import Design, compare
 from benchsuite.report.runs import load_runs
 from benchsuite.report.stats import BOOTSTRAP_REPS, iqm_with_interval, paired_difference
@@ -340,34 +340,24 @@ def _planned_folder(tmp_path):
     )
     folder = tmp_path / "results" / "s"
     for run in plan(load_suite(suite_file)):
-        spec = run.as_dict()
-        _write(folder, spec, 0.9 if run.algorithm == "bc" else 0.5, "2026-12-16T12:00:00+0000")
+        success = 0.9 if run.algorithm_label == "bc" else 0.5
+        _write(folder, run, success, "2026-12-16T12:00:00+0000")
     stale = load_suite(suite_file, ["algorithms.bc.demo_steps=20"])
     for run in plan(stale):
-        if run.algorithm == "bc":
-            _write(folder, run.as_dict(), 0.0, "2026-12-15T12:00:00+0000")
+        if run.algorithm_label == "bc":
+            _write(folder, run, 0.0, "2026-12-15T12:00:00+0000")
     return suite_file, folder
 
 
-def _write(folder, spec: dict, success: float, started: str) -> None:
+def _write(folder, spec: RunSpec, success: float, started: str) -> None:
     import yaml
 
-    run = folder / spec["run_id"]
+    run = folder / spec.run_id
     run.mkdir(parents=True)
-    (run / "spec.yaml").write_text(yaml.safe_dump(spec))
+    (run / "spec.yaml").write_text(yaml.safe_dump(spec.as_record()))
     (run / "repro.json").write_text(json.dumps({"started": started}))
-    summary = {
-        "run_id": spec["run_id"],
-        "suite": "s",
-        "algorithm": spec["algorithm_name"],
-        "algo": spec["algorithm"]["algo"],
-        "task": spec["task"],
-        "human": spec["human_name"],
-        "seed": spec["seed"],
-        "status": "done",
-        "final_success": success,
-    }
-    (run / "summary.json").write_text(json.dumps(summary))
+    summary = RunSummary.of_spec(spec, "done", final_success=success)
+    (run / "summary.json").write_text(json.dumps(summary.to_file()))
 
 
 def test_a_label_of_two_configs_is_refused_unless_told_which(tmp_path):

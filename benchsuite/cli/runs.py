@@ -103,7 +103,7 @@ def _run_suite(args: argparse.Namespace, suite, options, force: bool | None = No
     runs = plan(suite)
     force = args.force if force is None else force
     chosen = to_execute(runs, results, force, args.retry_failed)
-    for conflict in conflicts_with_folder([run.as_dict() for run in runs], results):
+    for conflict in conflicts_with_folder(runs, results):
         errors.print(
             f"[yellow]warning:[/] {results}: {conflict}; `report` will refuse to mix them "
             "(report with --suite FILE or --latest)",
@@ -151,8 +151,8 @@ def _print_plan(suite, runs: list, chosen: list, results: Path) -> None:
         table.add_row(
             run.run_id,
             run.task,
-            run.algorithm,
-            run.human or "-",
+            run.algorithm_label,
+            run.human_label or "-",
             str(run.seed),
             status_of(results / run.run_id),
             "yes" if run.run_id in chosen_ids else "no",
@@ -299,8 +299,9 @@ def _evaluate_video(args: argparse.Namespace, run_dir: Path) -> int:
 
     size = parse_size(args.video_size)
     torch.set_num_threads(1)
-    algorithm, task, budget = load_policy(run_dir)
-    goals = saved_goals(run_dir, task, budget, args.video_episodes, args.goals)
+    algorithm, task, spec = load_policy(run_dir)
+    budget = spec.budget
+    goals = saved_goals(task, spec, args.video_episodes, args.goals)
     until_success = plays_until_success(budget, args.until_success)
     backend = use_backend()
     start = time.perf_counter()

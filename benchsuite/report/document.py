@@ -51,7 +51,7 @@ def build_report(
         "per_task": per_task(summaries),
         "human_share": human_share(summaries),
         "return_to_first_success": any(
-            ((run.spec or {}).get("budget") or {}).get("eval_until_success") for run in runs
+            run.spec.budget.eval_until_success for run in runs if run.spec
         ),
         "rounds": rounds,
         "executions": list(executions),
@@ -98,7 +98,7 @@ def _humans(runs: list[Run]) -> list[str]:
     """Each human of the runs, named and described from its resolved config."""
     described = {}
     for run in runs:
-        human, label = (run.spec or {}).get("human"), run.summary.human
+        human, label = run.spec.human_config if run.spec else None, run.summary.human
         if not human or label is None:
             continue
         if human.get("model") == "simulated":

@@ -20,7 +20,7 @@ import yaml
 
 from benchsuite.errors import BadInput
 from benchsuite.files import read_json
-from benchsuite.records import RunSummary, read_summary
+from benchsuite.records import RunSpec, RunSummary, read_summary
 
 SHARED_PARTS = ("algorithm", "budget", "benchsuite")
 """What every run of a label has in common, whatever its task."""
@@ -34,7 +34,7 @@ class Run:
     it started (repro.json; the summary's file time if missing)."""
 
     summary: RunSummary
-    spec: dict | None
+    spec: RunSpec | None
     started: float
     path: Path
 
@@ -50,7 +50,15 @@ class Run:
         """The config's `parts` as canonical JSON ("" when the run has no spec.yaml)."""
         if self.spec is None:
             return ""
-        return json.dumps({part: self.spec.get(part) for part in parts}, sort_keys=True)
+        return json.dumps(self.resolved(parts), sort_keys=True)
+
+    def resolved(self, parts: tuple[str, ...]) -> dict:
+        """The `parts` of what the run's result depends on (RunSpec.resolved; {} without a
+        spec.yaml)."""
+        if self.spec is None:
+            return {}
+        resolved = self.spec.resolved()
+        return {part: resolved[part] for part in parts}
 
 
 def load_runs(results: Path) -> list[Run]:
@@ -68,7 +76,9 @@ def _read_run(folder: Path) -> Run | None:
     if summary is None:
         return None
     spec_file = folder / "spec.yaml"
-    spec = yaml.safe_load(spec_file.read_text()) if spec_file.is_file() else None
+    spec = (
+        RunSpec.from_record(yaml.safe_load(spec_file.read_text())) if spec_file.is_file() else None
+    )
     repro = read_json(folder / "repro.json") or {}
     try:
         started = datetime.strptime(repro["started"], "%Y-%m-%dT%H:%M:%S%z").timestamp()
@@ -159,15 +169,15 @@ def planned(runs: list[Run], run_ids: list[str]) -> tuple[list[Run], int]:
     return found, len(wanted) - len(found)
 
 
-def conflicts_with_folder(specs: list[dict], results: Path) -> list[str]:
+def conflicts_with_folder(specs: list[RunSpec], results: Path) -> list[str]:
     """For `run`, before it trains: the labels of the planned runs (their specs) that the
     results folder already holds with another config."""
     if not results.is_dir() or not any(results.glob("*/summary.json")):
         return []
-    planned_ids = {spec["run_id"] for spec in specs}
+    planned_ids = {spec.run_id for spec in specs}
     existing = [run for run in load_runs(results) if run.summary.run_id not in planned_ids]
     new = [
-        Run(RunSummary.of_spec(spec, "pending"), spec, float("inf"), results / spec["run_id"])
+        Run(RunSummary.of_spec(spec, "pending"), spec, float("inf"), results / spec.run_id)
         for spec in specs
     ]
     labels = {run.label for run in new}
@@ -188,7 +198,7 @@ def _differing_fields(runs: list[Run], parts: tuple[str, ...]) -> list[str]:
     known = sorted((run for run in runs if run.spec is not None), key=lambda run: run.started)
     if len({run.signature(parts) for run in known}) < 2:
         return []
-    leaves = [_leaves({part: (run.spec or {}).get(part) for part in parts}) for run in known]
+    leaves = [_leaves(run.resolved(parts)) for run in known]
     keys = sorted(set().union(*leaves))
     differ = []
     for key in keys:

@@ -16,8 +16,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
-from benchsuite.plan import RunSpec
-from benchsuite.records import RunSummary
+from benchsuite.records import RunSpec, RunSummary
 from benchsuite.runner.execute import Outcome, RunOptions, execute, execute_on_ray
 
 
@@ -69,9 +68,10 @@ class RunDisplay:
             if run is None:
                 continue
             if run_id not in self.lines:
-                label = f"  {run.task} {run.algorithm} {run.human or ''} seed {run.seed}"
+                human = run.human_label or ""
+                label = f"  {run.task} {run.algorithm_label} {human} seed {run.seed}"
                 self.lines[run_id] = self.progress.add_task(
-                    label, total=run.budget["env_steps"], detail=""
+                    label, total=run.budget.env_steps, detail=""
                 )
             detail = "" if success is None else f"success {success:.2f}"
             self.progress.update(self.lines[run_id], completed=env_steps, detail=detail)

@@ -25,11 +25,12 @@ from benchsuite.files import (
     write_json,
     write_yaml,
 )
-from benchsuite.plan import RunSpec, run_configs
+from benchsuite.plan import run_configs
 from benchsuite.provenance import repro, worker_pool
 from benchsuite.records import (
     SUMMARY_FIGURES,
     CurvePoint,
+    RunSpec,
     RunSummary,
     read_summary,
     write_curve,
@@ -104,7 +105,7 @@ def to_execute(runs: list[RunSpec], results: Path, force: bool, retry_failed: bo
 
 
 def execute_run(
-    spec: dict,
+    spec: RunSpec,
     run_dir: Path | str,
     command: list[str],
     planned_status: str,
@@ -125,16 +126,16 @@ def execute_run(
     start = time.time()
     try:
         torch_device = resolve_device(options.device)
-        write_yaml(run_dir / "spec.yaml", spec)
+        write_yaml(run_dir / "spec.yaml", spec.as_record())
         write_json(run_dir / "repro.json", repro(command, torch_device))
-        algorithm, human, budget = run_configs(spec)  # the spec came as plain data
-        report = _reporter(progress, spec["run_id"])
+        algorithm, human = run_configs(spec)
+        report = _reporter(progress, spec.run_id)
         model, result = train(
-            TASKS.get(spec["task"]),
+            TASKS.get(spec.task),
             algorithm,
             human,
-            budget,
-            spec["seed"],
+            spec.budget,
+            spec.seed,
             on_progress=report,
             on_evaluation=on_evaluation,
             device=torch_device,
@@ -172,7 +173,7 @@ def _reporter(queue, run_id: str) -> Callable | None:
     return lambda env_steps, success: queue.put((run_id, env_steps, success))
 
 
-def run_summary(spec: dict, result) -> RunSummary:
+def run_summary(spec: RunSpec, result) -> RunSummary:
     """A finished run's summary: its final figures from the curve and the result (a run's
     compliance figures where the summary has them)."""
     compliance = result.compliance or {}
@@ -226,7 +227,7 @@ class Outcome:
         try:
             summary = fetch()
         except Exception as error:
-            summary = RunSummary.of_spec(run.as_dict(), "failed", error=repr(error))
+            summary = RunSummary.of_spec(run, "failed", error=repr(error))
         self.summaries.append(summary)
         if on_finish:
             on_finish(run, summary)
@@ -253,7 +254,7 @@ def execute(
             run_dir = results / run.run_id
             future = pool.submit(
                 execute_run,
-                run.as_dict(),
+                run,
                 str(run_dir),
                 command,
                 status_of(run_dir),
@@ -300,7 +301,7 @@ def execute_on_ray(
         remote = ray.remote(num_cpus=1)(_ray_run)
         pending = {
             remote.remote(
-                run.as_dict(),
+                run,
                 str(results / run.run_id),
                 command,
                 status_of(results / run.run_id),
@@ -325,7 +326,7 @@ def _ray_result(ref) -> RunSummary:
 
 
 def _ray_run(
-    spec: dict, run_dir: str, command: list[str], planned_status: str, options: RunOptions
+    spec: RunSpec, run_dir: str, command: list[str], planned_status: str, options: RunOptions
 ) -> RunSummary:
     os.environ["OMP_NUM_THREADS"] = "1"
     return execute_run(spec, run_dir, command, planned_status, options=options)

@@ -17,8 +17,8 @@ import optuna
 from rliable import metrics
 
 from benchsuite.files import CLAIM_POLL_S, read_curve
-from benchsuite.plan import RunSpec, plan
-from benchsuite.records import CurvePoint, RunSummary, read_summary
+from benchsuite.plan import plan
+from benchsuite.records import CurvePoint, RunSpec, RunSummary, read_summary
 from benchsuite.runner.execute import (
     RunInterrupted,
     RunOptions,
@@ -89,7 +89,7 @@ class TrialRuns:
                     watch.replay(run_dir)
                 return recorded
             summary = execute_run(
-                run.as_dict(),
+                run,
                 str(run_dir),
                 self.command,
                 "pending",

@@ -26,9 +26,8 @@ from benchsuite.budget import Budget
 from benchsuite.datasets.store import dataset_dir, dataset_id, write_dataset
 from benchsuite.errors import BadInput
 from benchsuite.files import write_csv, write_json, write_yaml
-from benchsuite.plan import RunSpec
 from benchsuite.provenance import package_versions, repro
-from benchsuite.records import RunSummary, write_curve, write_summary
+from benchsuite.records import RunSpec, RunSummary, write_curve, write_summary
 from benchsuite.runner.execute import run_summary
 from benchsuite.tasks import Task, env_spec
 from benchsuite.teleop.bridge import Bridge
@@ -127,18 +126,17 @@ class Outcome:
 
 def run_spec(
     task: Task, algorithm: AlgorithmConfig, person: RemotePersonConfig, budget: Budget, seed: int
-) -> dict:
-    spec = RunSpec(
+) -> RunSpec:
+    return RunSpec(
         suite="teleop",
         task=task.name,
-        algorithm=algorithm.algo,
+        algorithm_label=algorithm.algo,
         algorithm_config=algorithm.model_dump(mode="json"),
-        human=person.name,
+        human_label=person.name,
         human_config=person.model_dump(mode="json"),
         seed=seed,
-        budget=budget.recorded(),
+        budget=budget,
     )
-    return spec.as_dict()
 
 
 def session_budget(
@@ -187,8 +185,8 @@ def teleop(
         use_backend()  # MUJOCO_GL set before the camera's first frame, or bad input now
     budget = budget.for_algorithm(True)
     spec = run_spec(task, algorithm_config, person_config, budget, seed)
-    run_dir = results / "teleop" / spec["run_id"]
-    write_yaml(run_dir / "spec.yaml", spec)
+    run_dir = results / "teleop" / spec.run_id
+    write_yaml(run_dir / "spec.yaml", spec.as_record())
     write_json(run_dir / "repro.json", repro(command, CPU))
     algorithm = seeded_algorithm(task, algorithm_config, seed, budget.horizon, CPU)
     person = RemotePerson(person_config, task, seed, bridge)
@@ -260,7 +258,7 @@ def teleop(
 def _write_dataset(
     task: Task,
     name: str,
-    spec: dict,
+    spec: RunSpec,
     person: RemotePersonConfig,
     budget: Budget,
     episodes: list,
@@ -274,13 +272,13 @@ def _write_dataset(
     judged_by = {"model": "simulated", "rule": person.rule, "threshold": person.threshold}
     metadata = {
         "description": (
-            f"{spec['algorithm']['algo']} with a person ({person.name}, {person.device}, "
-            f"{person.rate_hz:g} Hz) on {task.name}, seed {spec['seed']}, {steps} steps"
+            f"{spec.algorithm_config['algo']} with a person ({person.name}, {person.device}, "
+            f"{person.rate_hz:g} Hz) on {task.name}, seed {spec.seed}, {steps} steps"
             + (f" (interrupted: {interrupted})" if interrupted else "")
         ),
         "task": task.name,
         "name": name,
-        "algorithm": spec["algorithm"],
+        "algorithm": spec.algorithm_config,
         "human": judged_by,  # the rule that judged the steps: what a recorded human reads
         "person": {
             "name": person.name,
@@ -288,8 +286,8 @@ def _write_dataset(
             "rate_hz": person.rate_hz,
             "started": person.started,
         },
-        "run_id": spec["run_id"],
-        "seed": spec["seed"],
+        "run_id": spec.run_id,
+        "seed": spec.seed,
         "budget": budget.recorded(),
         "compliance": compliance,
         "curve": curve,
