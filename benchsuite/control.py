@@ -9,8 +9,8 @@ Every step's `info` carries the step record:
     decision        the human was free to choose this step (not held by a takeover or a delay)
     step_in         a decision step at which the human chose to step in (its takeover starts
                     now, or `delay` steps later: with a delay, takeover is still False here)
-    novice_action   the agent's proposal (clipped to the action box)
-    behavior_action what was executed
+    proposal        the agent's proposal (clipped to the action box)
+    executed_action what was executed
     agent_violation C(s, proposal)
     violation       C(s, executed action)
     human_error     the human issued an undesired action (in control and violation)
@@ -77,7 +77,7 @@ class SharedControl(gym.Wrapper):
 
     def step(self, action):
         """`action` None: the human in full control (a demonstration; no proposal to judge,
-        novice_action is then the executed action)."""
+        the record's `proposal` is then the executed action)."""
         proposal = None
         if action is not None:
             proposal = np.clip(np.asarray(action, dtype=self._low.dtype), self._low, self._high)
@@ -105,8 +105,8 @@ class SharedControl(gym.Wrapper):
         self.log.append(self._t, terminated or truncated, **record)
         info.update(
             record,
-            novice_action=np.asarray(executed if proposal is None else proposal, self._low.dtype),
-            behavior_action=np.asarray(executed, dtype=self._low.dtype),
+            proposal=np.asarray(executed if proposal is None else proposal, self._low.dtype),
+            executed_action=np.asarray(executed, dtype=self._low.dtype),
             human_error=takeover and decided.action_violation,
             missed=not takeover and decided.agent_violation,
         )

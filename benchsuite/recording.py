@@ -12,7 +12,7 @@ import numpy as np
 from minari.data_collector import EpisodeBuffer
 
 RECORD_FIELDS = {
-    "novice_action": np.float32,
+    "proposal": np.float32,
     "takeover": bool,
     "takeover_start": bool,
     "decision": bool,
@@ -26,6 +26,15 @@ RECORD_FIELDS = {
 """The step record's fields stored as Minari infos (the executed action is Minari's action).
 One more info, `budget_cut`, is True on the last step of an episode that the end of the run's
 budget cut short (the learner's own early ends count as ends, as in the compliance log)."""
+
+STORED_AS = {"proposal": "novice_action"}
+"""Step-record fields whose Minari info keeps the name it had before the glossary: datasets
+already written still read, and their content hashes (so the run ids on them) stay."""
+
+
+def stored_name(field: str) -> str:
+    """The Minari info key of a step-record field."""
+    return STORED_AS.get(field, field)
 
 
 class EpisodeRecorder(gym.Wrapper):
@@ -56,7 +65,7 @@ class EpisodeRecorder(gym.Wrapper):
         if episode is None:
             raise RuntimeError("reset() starts an episode before the first step")
         episode["observations"].append(np.array(obs))
-        episode["actions"].append(np.array(info["behavior_action"], dtype=np.float32))
+        episode["actions"].append(np.array(info["executed_action"], dtype=np.float32))
         episode["rewards"].append(float(reward))
         episode["terminations"].append(bool(terminated))
         episode["truncations"].append(bool(truncated))
@@ -80,7 +89,7 @@ class EpisodeRecorder(gym.Wrapper):
         for name, dtype in RECORD_FIELDS.items():
             values = np.asarray(episode["infos"][name], dtype=dtype)
             # Minari keeps one info per observation: the reset's comes first (all zeros here).
-            infos[name] = np.concatenate([np.zeros_like(values[:1]), values])
+            infos[stored_name(name)] = np.concatenate([np.zeros_like(values[:1]), values])
         infos["budget_cut"] = np.zeros(len(values) + 1, dtype=bool)
         infos["budget_cut"][-1] = budget_cut
         self.episodes.append(

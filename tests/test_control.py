@@ -13,8 +13,8 @@ RECORD_KEYS = {
     "takeover",
     "takeover_start",
     "decision",
-    "novice_action",
-    "behavior_action",
+    "proposal",
+    "executed_action",
     "agent_violation",
     "violation",
     "human_error",
@@ -59,9 +59,9 @@ def test_every_step_carries_the_step_record(rollout):
     assert len(infos) == len(env.log) == 600
     for info in infos:
         assert info.keys() >= RECORD_KEYS
-        for key in RECORD_KEYS - {"novice_action", "behavior_action"}:
+        for key in RECORD_KEYS - {"proposal", "executed_action"}:
             assert isinstance(info[key], bool), key
-        assert info["novice_action"].shape == info["behavior_action"].shape == (4,)
+        assert info["proposal"].shape == info["executed_action"].shape == (4,)
         assert "is_success" in info  # the task's own info is kept
     # the log holds the same flags as the infos
     log = env.log.arrays()
@@ -88,7 +88,7 @@ def test_the_human_s_action_is_executed_only_in_takeover(rollout):
     expert = TASKS.get("reach-v3").make_expert()
     takeovers = 0
     for obs, info in zip(observations, infos, strict=True):
-        novice, behavior = info["novice_action"], info["behavior_action"]
+        novice, behavior = info["proposal"], info["executed_action"]
         if not info["takeover"]:
             assert np.array_equal(behavior, novice)
             continue
@@ -117,9 +117,9 @@ def test_proposals_outside_the_box_are_clipped():
     wild = np.array([2.0, -3.0, 0.5, 7.0], dtype=np.float32)
     env, _, _, infos = _rollout({"kappa": 1.0}, steps=5, policy=lambda obs: wild)
     for info in infos:
-        assert info["novice_action"].tolist() == [1.0, -1.0, 0.5, 1.0]
-        assert info["behavior_action"].tolist() == [1.0, -1.0, 0.5, 1.0]  # never taken over
-        assert info["novice_action"].dtype == env.action_space.dtype
+        assert info["proposal"].tolist() == [1.0, -1.0, 0.5, 1.0]
+        assert info["executed_action"].tolist() == [1.0, -1.0, 0.5, 1.0]  # never taken over
+        assert info["proposal"].dtype == env.action_space.dtype
 
 
 def test_a_takeover_does_not_carry_over_a_reset():

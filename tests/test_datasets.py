@@ -23,7 +23,7 @@ from benchsuite.humans.rules import make_rule
 from benchsuite.humans.simulated import SimulatedHumanConfig
 from benchsuite.metrics import compliance_figures
 from benchsuite.plan import plan
-from benchsuite.recording import RECORD_FIELDS
+from benchsuite.recording import RECORD_FIELDS, stored_name
 from benchsuite.registry import TASKS
 from benchsuite.runner.collect import collect, made_by
 from benchsuite.tasks import env_spec
@@ -77,7 +77,7 @@ def test_a_collected_dataset_reloads_with_every_field_and_its_metadata(tmp_path,
     assert np.array_equal(recording["next_obs"], expected_next)
     assert np.array_equal(recording["rewards"], np.concatenate([e.rewards for e in episodes]))
     for name in RECORD_FIELDS:
-        expected = np.concatenate([e.infos[name][1:] for e in episodes])
+        expected = np.concatenate([e.infos[stored_name(name)][1:] for e in episodes])
         assert np.array_equal(recording[name], expected), name
     # The step record gives back the run's own compliance figures (eq. 2 to 7).
     figures = compliance_figures(recording.arrays)
@@ -135,10 +135,8 @@ def test_algorithms_trained_on_one_dataset_receive_identical_human_samples(root,
         buffer = model.human_buffer._arrays
         assert len(model.human_buffer) == rows.sum()  # no online human: no new human rows
         assert np.array_equal(buffer["obs"][: rows.sum()], human_obs.astype(np.float32))
-        assert np.array_equal(buffer["behavior_action"][: rows.sum()], human_actions)
-        assert np.array_equal(
-            buffer["novice_action"][: rows.sum()], recording["novice_action"][rows]
-        )
+        assert np.array_equal(buffer["executed_action"][: rows.sum()], human_actions)
+        assert np.array_equal(buffer["proposal"][: rows.sum()], recording["proposal"][rows])
         assert len(model.agent_buffer) == (~rows).sum() + BUDGET.env_steps
     labels = np.asarray(bc.data.labels)
     assert np.array_equal(

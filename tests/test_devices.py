@@ -104,8 +104,8 @@ def test_pvp_updates_alike_on_the_gpu_and_saves_a_policy_the_cpu_loads(reach, tm
         values = {
             "obs": rng.normal(size=obs_dim),
             "next_obs": rng.normal(size=obs_dim),
-            "novice_action": rng.uniform(-1.0, 1.0, act_dim),
-            "behavior_action": rng.uniform(-1.0, 1.0, act_dim),
+            "proposal": rng.uniform(-1.0, 1.0, act_dim),
+            "executed_action": rng.uniform(-1.0, 1.0, act_dim),
             "done": 0.0,
             "takeover": float(human),
             "takeover_start": float(human and row % 6 == 0),

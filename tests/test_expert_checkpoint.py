@@ -200,6 +200,62 @@ def test_the_mean_stays_the_default_takeover_action(reach_checkpoint):
     np.testing.assert_allclose(step.action, np.clip(mean, -1, 1), atol=1e-6)
 
 
+@pytest.fixture(scope="module")
+def braking_checkpoint(tmp_path_factory):
+    """An expert whose mean leaves the box (about 1.8 on every dimension), as PVP4Real's
+    driver's throttle does at rest."""
+    path = tmp_path_factory.mktemp("expert") / "beyond.zip"
+    model = _checkpoint(path, 39, 4)
+    with torch.no_grad():
+        model.policy.action_net.bias.fill_(1.8)
+    model.save(path)
+    return path, model
+
+
+def test_a_raw_mean_driver_judges_and_draws_as_pvp4real_s_fake_human_and_issues_in_the_box(
+    braking_checkpoint,
+):
+    """gaussian_mean 'raw': the density at the raw mean (PVP4Real's FakeHumanEnv), a draw
+    centred on it; what the human issues is clipped to the box."""
+    path, model = braking_checkpoint
+    config = SimulatedHumanConfig(rule="density", expert={"checkpoint": str(path)})
+    seed = 5
+    clipped = SimulatedHuman(config, REACH, seed=seed)
+    raw = SimulatedHuman(config.model_copy(update={"gaussian_mean": "raw"}), REACH, seed=seed)
+    rng = np.random.default_rng(4)
+    raw_only = 0
+    for _ in range(100):
+        obs = rng.random(39)
+        mean, std = _sb3_gaussian(model, obs)
+        assert (mean > 1.0).any()
+        proposal = np.clip(mean + rng.normal(0.0, 0.5, 4) * std, -1, 1).astype(np.float32)
+        assert raw.violates(obs, proposal) == (_density(proposal, mean, std) < 0.05)
+        on_clipped = _density(proposal, np.clip(mean, -1, 1), std) < 0.05
+        assert clipped.violates(obs, proposal) == on_clipped
+        raw_only += raw.violates(obs, proposal) and not on_clipped
+    assert raw_only > 20  # the proposals at the box's edge: fine to one, not to the other
+    obs = np.full(39, 0.5)
+    mean, std = _sb3_gaussian(model, obs)
+    far = -np.ones(4, np.float32)
+    np.testing.assert_allclose(raw.step(obs, far).action, np.clip(mean, -1, 1), atol=1e-6)
+    drawing = SimulatedHuman(
+        config.model_copy(update={"gaussian_mean": "raw", "takeover_action": "sample"}),
+        REACH,
+        seed=seed,
+    )
+    draws = np.random.default_rng([seed, HUMAN_STREAM])
+    draws.random(), draws.random()  # to step in, and whether it errs
+    expected = np.clip(mean + std * draws.standard_normal(4), -1, 1)
+    np.testing.assert_allclose(drawing.step(obs, far).action, expected, atol=1e-6)
+
+
+def test_a_raw_mean_needs_a_gaussian_expert_and_the_default_keeps_run_ids():
+    with pytest.raises(BadInput, match="gaussian_mean 'raw' centres a Gaussian expert"):
+        SimulatedHuman(SimulatedHumanConfig(gaussian_mean="raw"), REACH, seed=0)
+    assert "gaussian_mean" not in SimulatedHumanConfig().model_dump()
+    assert SimulatedHumanConfig(gaussian_mean="raw").model_dump()["gaussian_mean"] == "raw"
+
+
 def test_a_drawn_takeover_action_needs_a_gaussian_expert():
     with pytest.raises(BadInput, match="reach-v3's own expert is scripted"):
         SimulatedHuman(SimulatedHumanConfig(takeover_action="sample"), REACH, seed=0)

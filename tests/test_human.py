@@ -330,18 +330,16 @@ def test_the_same_seed_gives_the_same_step_record_and_another_seed_another():
     first, again = run(spec, steps=400, seed=3), run(spec, steps=400, seed=3)
     for name in first.log:
         assert np.array_equal(first.log[name], again.log[name]), name
-    for key in ("novice_action", "behavior_action"):
+    for key in ("proposal", "executed_action"):
         assert np.array_equal(_actions(first, key), _actions(again, key)), key
     assert first.figures == again.figures
 
     other = run(spec, steps=400, seed=4)
     assert not np.array_equal(first.log["takeover"], other.log["takeover"])
-    assert not np.array_equal(_actions(first, "novice_action"), _actions(other, "novice_action"))
+    assert not np.array_equal(_actions(first, "proposal"), _actions(other, "proposal"))
     # the human's own seed matters too: same env and agent, another human seed
     other_human = run(spec, steps=400, seed=3, human_seed=4)
-    assert np.array_equal(
-        _actions(first, "novice_action")[:1], _actions(other_human, "novice_action")[:1]
-    )
+    assert np.array_equal(_actions(first, "proposal")[:1], _actions(other_human, "proposal")[:1])
     assert not np.array_equal(first.log["takeover"], other_human.log["takeover"])
 
 
@@ -380,7 +378,7 @@ def test_a_noop_mistake_cannot_violate_where_the_expert_is_nearly_still():
     expert = TASKS.get("reach-v3").make_expert()
     tolerance = DirectionRule().tolerance
     for step in np.flatnonzero(result.log["takeover"]):
-        assert not result.infos[step]["behavior_action"].any()
+        assert not result.infos[step]["executed_action"].any()
         fast = float(np.linalg.norm(expert(result.observations[step])[:3])) > tolerance
         assert result.log["violation"][step] == fast
 

@@ -38,8 +38,8 @@ ACTOR_TARGET = {"w0": [1.0, -1.0], "b0": [0.0, 0.0], "w1": [0.5, -0.5], "b1": 0.
 BATCH = {
     "obs": [0.5, -1.0, 1.0, 0.0],
     "next_obs": [1.0, 0.5, -0.5, 2.0],
-    "novice_action": [-0.5, 0.5, 0.2, -0.3],
-    "behavior_action": [0.8, -0.2, 0.2, -0.3],
+    "proposal": [-0.5, 0.5, 0.2, -0.3],
+    "executed_action": [0.8, -0.2, 0.2, -0.3],
     "done": [0.0, 1.0, 0.0, 0.0],
     "takeover": [1.0, 1.0, 0.0, 0.0],
     "takeover_start": [1.0, 0.0, 0.0, 0.0],
@@ -100,7 +100,7 @@ def _hand_built_pvp() -> PVP:
 def _batch() -> dict[str, torch.Tensor]:
     batch = {}
     for key, values in BATCH.items():
-        shape = (-1, 1) if key in ("obs", "next_obs", "novice_action", "behavior_action") else (-1,)
+        shape = (-1, 1) if key in ("obs", "next_obs", "proposal", "executed_action") else (-1,)
         batch[key] = torch.tensor(values, dtype=torch.float32).reshape(shape)
     return batch
 
@@ -130,19 +130,17 @@ def _loss_by_hand(weights: list[float] | None, critics: list[dict] = CRITIC):
         td_sum = 0.0
         proxy_sum = 0.0
         for i in range(size):
-            q_b = q_by_hand(critic, b["obs"][i], b["behavior_action"][i])
-            q_n = q_by_hand(critic, b["obs"][i], b["novice_action"][i])
+            q_b = q_by_hand(critic, b["obs"][i], b["executed_action"][i])
+            q_n = q_by_hand(critic, b["obs"][i], b["proposal"][i])
             td_sum += w[i] * (1.0 - b["takeover_start"][i]) * (q_b - targets[i]) ** 2
             proxy_sum += w[i] * ((q_b - 1.0) ** 2 + (q_n + 1.0) ** 2)
         td += 0.5 * td_sum / size
         proxy += mean_intervention * proxy_sum / size
     q1 = critics[0]
     q_human = (
-        sum(q_by_hand(q1, b["obs"][i], b["behavior_action"][i]) for i in range(N_HUMAN)) / N_HUMAN
+        sum(q_by_hand(q1, b["obs"][i], b["executed_action"][i]) for i in range(N_HUMAN)) / N_HUMAN
     )
-    q_agent = (
-        sum(q_by_hand(q1, b["obs"][i], b["novice_action"][i]) for i in range(N_HUMAN)) / N_HUMAN
-    )
+    q_agent = sum(q_by_hand(q1, b["obs"][i], b["proposal"][i]) for i in range(N_HUMAN)) / N_HUMAN
     return td + PROXY_COEF * proxy, td, proxy, q_human, q_agent
 
 
@@ -234,7 +232,7 @@ def test_td_is_masked_at_takeover_starts_and_done_rows_bootstrap_nothing():
     # only row 1 (done): the target is 0, td = 0.5 * sum_j Q_j(s, a_b)^2
     batch = {key: value[1:2] for key, value in _batch().items()}
     _, td, _, _, _ = algo.critic_loss(batch, 1, weights=None)
-    s, a = BATCH["obs"][1], BATCH["behavior_action"][1]
+    s, a = BATCH["obs"][1], BATCH["executed_action"][1]
     assert float(td) == pytest.approx(0.5 * sum(q_by_hand(p, s, a) ** 2 for p in CRITIC), rel=1e-5)
 
 
@@ -252,8 +250,8 @@ def _transition(obs, next_obs, novice, behavior, takeover, start, terminated=Fal
     info = {
         "takeover": takeover,
         "takeover_start": start,
-        "novice_action": np.array([novice], np.float32),
-        "behavior_action": np.array([behavior], np.float32),
+        "proposal": np.array([novice], np.float32),
+        "executed_action": np.array([behavior], np.float32),
     }
     return Transition(
         np.array([obs], np.float32), np.array([next_obs], np.float32), 0.0, terminated, False, info
@@ -279,12 +277,12 @@ def test_store_routes_human_steps_to_the_human_buffer_with_both_actions():
     )
     assert h["obs"] == pytest.approx([0.2, 0.3, 0.5])
     assert h["next_obs"] == pytest.approx([0.3, 0.4, 0.6])
-    assert h["novice_action"] == pytest.approx([0.9, 0.8, 0.7])  # the agent's proposals
-    assert h["behavior_action"] == pytest.approx([-0.4, -0.3, -0.2])  # what the human did
+    assert h["proposal"] == pytest.approx([0.9, 0.8, 0.7])  # the agent's proposals
+    assert h["executed_action"] == pytest.approx([-0.4, -0.3, -0.2])  # what the human did
     assert h["takeover"] == [1.0, 1.0, 1.0]
     assert h["takeover_start"] == [1.0, 0.0, 1.0]
     assert a["obs"] == pytest.approx([0.1, 0.4])
-    assert a["novice_action"] == a["behavior_action"] == pytest.approx([-0.5, 0.1])
+    assert a["proposal"] == a["executed_action"] == pytest.approx([-0.5, 0.1])
     assert a["takeover"] == a["takeover_start"] == [0.0, 0.0]
     assert a["done"] == [0.0, 1.0]
     assert h["done"] == [0.0, 0.0, 0.0]
@@ -307,8 +305,8 @@ def test_replay_buffer_overwrites_the_oldest_rows():
         buffer.add(
             obs=[i],
             next_obs=[i],
-            novice_action=[i],
-            behavior_action=[i],
+            proposal=[i],
+            executed_action=[i],
             done=0,
             takeover=0,
             takeover_start=0,

@@ -58,8 +58,8 @@ def _batch() -> dict[str, torch.Tensor]:
     columns = {
         "obs": OBS,
         "next_obs": NEXT_OBS,
-        "novice_action": NOVICE,
-        "behavior_action": BEHAVIOR,
+        "proposal": NOVICE,
+        "executed_action": BEHAVIOR,
         "done": DONE,
         "takeover": TAKEOVER,
         "takeover_start": TAKEOVER_START,
@@ -118,7 +118,7 @@ def _transcribed(algo: PVP, form: str, bc_loss_weight: float, only_bc_loss: bool
     critics, actor = _critics_of(algo.critic), _actor_of(algo.actor)
     critic_targets, actor_target = _critics_of(algo.critic_target), _actor_of(algo.actor_target)
     obs, next_obs = b["obs"], b["next_obs"]
-    actions_behavior, actions_novice = b["behavior_action"], b["novice_action"]
+    actions_behavior, actions_novice = b["executed_action"], b["proposal"]
     dones = b["done"].reshape(-1, 1)
     takeover, takeover_start = b["takeover"].reshape(-1, 1), b["takeover_start"].reshape(-1, 1)
     with torch.no_grad():
@@ -262,8 +262,8 @@ def _transition(rng, takeover: bool, start: bool) -> Transition:
     info = {
         "takeover": takeover,
         "takeover_start": start,
-        "novice_action": novice,
-        "behavior_action": behavior,
+        "proposal": novice,
+        "executed_action": behavior,
     }
     obs = rng.uniform(-1, 1, OBS_DIM).astype(np.float32)
     next_obs = rng.uniform(-1, 1, OBS_DIM).astype(np.float32)

@@ -263,7 +263,7 @@ def test_a_person_in_the_browser(tmp_path, caplog, monkeypatch):
     assert recording.metadata["person"]["name"] == "browser-script"
     assert recording.metadata["person"]["device"] == "keyboard"
     takeover, actions = recording["takeover"], recording["actions"]
-    proposals, observations = recording["novice_action"], recording["obs"]
+    proposals, observations = recording["proposal"], recording["obs"]
     starts = recording["takeover_start"]
     assert 1 <= starts.sum() <= 2  # one hold (two where an episode ended within it)
     assert abs(takeover.sum() - held_steps) <= 3, (takeover.sum(), held_steps)

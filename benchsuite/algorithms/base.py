@@ -55,7 +55,7 @@ class TrainingSession(Protocol):
     def step(self, action: np.ndarray | None) -> "Transition":
         """One env step with the agent's proposal; None puts the human in full control (a
         demonstration). The human may take over; the transition's info holds the step
-        record (novice_action, behavior_action, takeover, takeover_start, ...)."""
+        record (proposal, executed_action, takeover, takeover_start, ...)."""
 
     def end_episode(self) -> None:
         """Ends the current episode early (a demonstration that has done its job)."""

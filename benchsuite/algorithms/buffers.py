@@ -9,8 +9,8 @@ import torch
 FIELDS = {
     "obs": "obs",
     "next_obs": "obs",
-    "novice_action": "act",
-    "behavior_action": "act",
+    "proposal": "act",
+    "executed_action": "act",
     "done": 1,
     "takeover": 1,
     "takeover_start": 1,

@@ -211,7 +211,7 @@ class ImitationLearner(Algorithm):
             if not session.running or session.human_steps_left == 0:
                 break
             step = session.step(None)
-            self.data.add(step.obs, step.info["behavior_action"], DEMO)
+            self.data.add(step.obs, step.info["executed_action"], DEMO)
             fitted = False
             if until_success and step.info["is_success"]:
                 session.end_episode()
@@ -272,7 +272,7 @@ class HGDAgger(ImitationLearner):
             info = step.info
             self.aggregate(
                 step.obs,
-                info["behavior_action"],
+                info["executed_action"],
                 info["takeover"],
                 info["takeover_start"],
                 episode_rows,

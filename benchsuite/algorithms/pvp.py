@@ -219,8 +219,8 @@ class PVP(Algorithm):
             buffer.extend(
                 obs=recording["obs"][rows],
                 next_obs=recording["next_obs"][rows],
-                novice_action=recording["novice_action"][rows],
-                behavior_action=recording["actions"][rows],
+                proposal=recording["proposal"][rows],
+                executed_action=recording["actions"][rows],
                 done=recording["terminations"][rows],
                 takeover=takeover[rows],
                 takeover_start=recording["takeover_start"][rows],
@@ -232,8 +232,8 @@ class PVP(Algorithm):
         buffer.add(
             obs=step.obs,
             next_obs=step.next_obs,
-            novice_action=info["novice_action"],
-            behavior_action=info["behavior_action"],
+            proposal=info["proposal"],
+            executed_action=info["executed_action"],
             done=step.terminated,
             takeover=info["takeover"],
             takeover_start=info["takeover_start"],
@@ -325,7 +325,7 @@ class PVP(Algorithm):
         """(loss, td, proxy, mean Q_1 of the human actions, mean Q_1 of the agent's proposals
         on the human rows), the last four detached; the human rows come first in the batch."""
         cfg = self.config
-        obs, behavior = batch["obs"], batch["behavior_action"]
+        obs, behavior = batch["obs"], batch["executed_action"]
         size = len(obs)
         with torch.no_grad():
             noise = torch.randn(behavior.shape, generator=self.generator).to(self.device)
@@ -335,7 +335,7 @@ class PVP(Algorithm):
             next_q = self.critic_target(batch["next_obs"], next_action).min(dim=0).values
             target = cfg.gamma * (1.0 - batch["done"]) * next_q
         # one critic pass over the executed actions and the proposals of every row
-        q = self.critic(torch.cat([obs, obs]), torch.cat([behavior, batch["novice_action"]]))
+        q = self.critic(torch.cat([obs, obs]), torch.cat([behavior, batch["proposal"]]))
         q_behavior, q_novice = q[:, :size], q[:, size:]
         td_rows = (q_behavior - target) ** 2
         if cfg.form == "reference":
@@ -366,7 +366,7 @@ class PVP(Algorithm):
             loss = loss + cfg.action_reg * (pre_tanh**2).mean()
         if not cfg.bc_coef:
             return loss, None
-        bc = self.bc_loss(actions, batch["behavior_action"], self.intervention(batch), weights)
+        bc = self.bc_loss(actions, batch["executed_action"], self.intervention(batch), weights)
         return loss + cfg.bc_coef * bc, bc
 
     @staticmethod

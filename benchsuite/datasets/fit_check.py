@@ -25,7 +25,7 @@ def replay(recording: Recording, task: Task, config: SimulatedHumanConfig, seed:
     dataset's recorded states and agent proposals, step by step: an open-loop replay (the
     states are the recorded ones, whatever this human does)."""
     human = SimulatedHuman(config, task, seed)
-    obs, proposals, t = recording["obs"], recording["novice_action"], recording["t"]
+    obs, proposals, t = recording["obs"], recording["proposal"], recording["t"]
     n = len(recording)
     takeover, agent_violation, violation = (np.zeros(n, dtype=bool) for _ in range(3))
     for i in range(n):

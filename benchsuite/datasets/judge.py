@@ -2,7 +2,7 @@
 
 `judge(recording, task)` re-applies an intention rule C(s, a) (the dataset's human's, or a
 given one) to every recorded step, from the stored observations, the agent's proposals
-(`novice_action`) and the executed actions, with the task's advisor as the simulated human
+(`proposal`) and the executed actions, with the task's advisor as the simulated human
 consults it. It reads nothing the collecting human computed but the `takeover` flags (who
 was in control), so a dataset recorded from a person judges as one made by a simulated human.
 
@@ -75,7 +75,7 @@ def judged_steps(
     except ValueError as error:
         raise BadInput(str(error)) from None
     judging, advisor = make_rule(rule, threshold), task.make_advisor()
-    obs, proposals, executed = recording["obs"], recording["novice_action"], recording["actions"]
+    obs, proposals, executed = recording["obs"], recording["proposal"], recording["actions"]
     agent_violation = np.zeros(len(recording), dtype=bool)
     violation = np.zeros(len(recording), dtype=bool)
     for i in range(len(recording)):

@@ -22,7 +22,7 @@ import numpy as np
 
 from benchsuite.errors import BadInput
 from benchsuite.files import owner_gone, this_process
-from benchsuite.recording import RECORD_FIELDS
+from benchsuite.recording import RECORD_FIELDS, stored_name
 
 DATASETS_VARIABLE = "BENCHSUITE_DATASETS"
 NAME_PATTERN = r"^[A-Za-z0-9][-_A-Za-z0-9]*-v[0-9]+$"
@@ -109,7 +109,7 @@ def content_hash(arrays: dict[str, np.ndarray], goals: list, human: dict) -> str
         digest.update(b"goal:" + (b"none" if goal is None else np.asarray(goal).tobytes()))
     for name in ARRAY_FIELDS:
         array = np.ascontiguousarray(arrays[name])
-        digest.update(f"{name}:{array.dtype.str}:{array.shape}".encode())
+        digest.update(f"{stored_name(name)}:{array.dtype.str}:{array.shape}".encode())
         digest.update(array.tobytes())
     return digest.hexdigest()
 
@@ -275,7 +275,7 @@ def _recording(identifier: str, dataset, metadata: dict) -> Recording:
         columns["episode_end"].append((np.arange(steps) == steps - 1) & (not cut))
         columns["t"].append(np.arange(steps))
         for name in RECORD_FIELDS:
-            columns[name].append(episode.infos[name][1:])  # the first info is the reset's
+            columns[name].append(episode.infos[stored_name(name)][1:])  # the first is the reset's
         goal = attributes.get("options", {}).get("goal")
         goals.append(None if goal is None else np.asarray(goal))
     arrays = {name: np.concatenate(parts) for name, parts in columns.items()}

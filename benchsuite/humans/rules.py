@@ -65,12 +65,12 @@ class DensityRule:
 
     PVP4Real's simulated driver on MetaDrive (its FakeHumanEnv): it takes over when the
     expert's action probability at the agent's action, exp(sum of the per-dimension Gaussian
-    log-densities), falls below 1 - free_level = 0.05. One difference: the Gaussian is
-    centred on the expert's action (its mean clipped to the action box), where PVP4Real keeps
-    the raw mean. Where
-    that mean leaves the box (braking harder than -1 before a crash) no action in the box
-    would comply under the raw mean, not even the expert's own: the human would count as
-    erring at every such step, and epsilon-hat would no longer measure its mistakes.
+    log-densities), falls below 1 - free_level = 0.05. The Gaussian is centred on the
+    advice's action: by default the expert's mean clipped to the action box, where PVP4Real
+    keeps the raw mean (a simulated human's `gaussian_mean: raw` gives it that). Where the
+    mean leaves the box (braking harder than -1 before a crash) no action in the box would
+    comply under the raw mean, not even the expert's own: the human would count as erring at
+    every such step, and epsilon-hat would no longer measure its mistakes.
     """
 
     threshold: float = 0.05

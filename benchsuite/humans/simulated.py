@@ -91,6 +91,13 @@ class SimulatedHumanConfig(BaseModel):
         description="what the human issues in control: the expert's action (its Gaussian's "
         "mean), or a draw from that Gaussian (PVP4Real's driver)",
     )
+    gaussian_mean: Literal["clipped", "raw"] = Field(
+        "clipped",
+        exclude_if=lambda value: value == "clipped",
+        description="where a Gaussian expert's density rule and drawn takeover action are "
+        "centred: its mean clipped to the action box, or its raw mean (PVP4Real's driver); "
+        "what the human issues is clipped to the box either way",
+    )
     mistake: Literal["uniform", "noise", "noop"] = Field(
         "uniform",
         description="what a mistake is: a uniform random action, the expert's plus "
@@ -163,6 +170,11 @@ def on_task(config: SimulatedHumanConfig, task: Task) -> SimulatedHumanConfig:
             )
         if min(config.std_floor) <= 0.0:
             raise BadInput(f"std_floor holds stds > 0, got {config.std_floor}")
+    if config.gaussian_mean == "raw" and not gaussian:
+        raise BadInput(
+            f"gaussian_mean 'raw' centres a Gaussian expert's density; {task.name}'s own "
+            "expert is scripted: name one with expert: {checkpoint: PATH}"
+        )
     if config.takeover_action == "sample" and not gaussian:
         raise BadInput(
             f"takeover_action 'sample' draws from a Gaussian expert; {task.name}'s own expert "
@@ -210,6 +222,19 @@ def floored(advisor: Advisor, std_floor: list[float] | None) -> Advisor:
     return advise
 
 
+def centred(advisor: Advisor, gaussian_mean: str) -> Advisor:
+    """The advisor whose advice is centred where `gaussian_mean` says: on the expert's
+    clipped action (as it is), or on its Gaussian's raw mean ("raw")."""
+    if gaussian_mean == "clipped":
+        return advisor
+
+    def advise(obs: np.ndarray) -> Advice:
+        advice = advisor(obs)
+        return advice if advice.mean is None else replace(advice, action=advice.mean)
+
+    return advise
+
+
 HUMAN_STREAM = 1
 """The human's draws come from their own stream of the run's seed, apart from the learner's."""
 
@@ -223,7 +248,8 @@ class SimulatedHuman(Human[SimulatedHumanConfig]):
     def __init__(self, config: SimulatedHumanConfig, task: Task, seed: int):
         self.config = config = on_task(config, task)
         self.rule = make_rule(task_rule(config.rule, task), config.threshold)
-        self.advisor = floored(task.make_advisor(checkpoint_path(config.expert)), config.std_floor)
+        advisor = task.make_advisor(checkpoint_path(config.expert))
+        self.advisor = centred(floored(advisor, config.std_floor), config.gaussian_mean)
         self.rng = np.random.default_rng([seed, HUMAN_STREAM])
         self.workload = 0.0
         self.mistakes = 0
@@ -329,7 +355,7 @@ class SimulatedHuman(Human[SimulatedHumanConfig]):
         """The expert's action, or with `takeover_action: sample` a draw from its Gaussian
         (centred on that action, clipped to the action box)."""
         if self.config.takeover_action == "mean":
-            return advice.action
+            return np.clip(advice.action, -1.0, 1.0).astype(np.float32)
         return advice.draw(self.rng)
 
     def _draw_mistake(self, expert: np.ndarray) -> np.ndarray:

@@ -13,10 +13,12 @@ Expert = Callable[[np.ndarray], np.ndarray]
 @dataclass(frozen=True)
 class Advice:
     """What the expert would do in one state: its action (inside the action box) and, for an
-    expert whose policy is a Gaussian, that Gaussian's std per action dimension."""
+    expert whose policy is a Gaussian, that Gaussian's std per action dimension and its mean
+    before clipping to the box (None: the action)."""
 
     action: np.ndarray
     std: np.ndarray | None = None
+    mean: np.ndarray | None = None
 
     def draw(self, rng: np.random.Generator) -> np.ndarray:
         """A draw from the expert's Gaussian, centred on its action, clipped to [-1, 1]."""

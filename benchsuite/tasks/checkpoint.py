@@ -44,14 +44,14 @@ class GaussianPolicy:
         return self.layers[0][0].shape[1]
 
     def advise(self, obs: np.ndarray) -> Advice:
-        """The policy in state `obs`: its mean clipped to [-1, 1], and its std."""
+        """The policy in state `obs`: its mean clipped to [-1, 1], its std and its mean."""
         x = np.asarray(obs, dtype=np.float64)
         act = ACTIVATIONS[self.activation]
         *hidden, (w_out, b_out) = self.layers
         for weight, bias in hidden:
             x = act(x @ weight.T + bias)
         mean = x @ w_out.T + b_out
-        return Advice(np.clip(mean, -1.0, 1.0).astype(np.float32), std=self.std)
+        return Advice(np.clip(mean, -1.0, 1.0).astype(np.float32), std=self.std, mean=mean)
 
 
 def file_hash(path: Path) -> str:

@@ -72,8 +72,8 @@ class TeleopSession(Session):
         info = transition.info
         self.takeovers += bool(info["takeover_start"])
         self.last = {
-            "proposal": _floats(info["novice_action"]),
-            "executed": _floats(info["behavior_action"]),
+            "proposal": _floats(info["proposal"]),
+            "executed_action": _floats(info["executed_action"]),
             "takeover": bool(info["takeover"]),
             "agent_violation": bool(info["agent_violation"]),
             "violation": bool(info["violation"]),

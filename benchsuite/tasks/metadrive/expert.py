@@ -40,11 +40,11 @@ def _layers() -> tuple[tuple[np.ndarray, np.ndarray], ...]:
 
 
 def advise(obs: np.ndarray) -> Advice:
-    """The expert in state `obs`: its Gaussian's mean clipped to [-1, 1], and its std."""
+    """The expert in state `obs`: its Gaussian's mean clipped to [-1, 1], its std and mean."""
     x = np.array(obs, dtype=np.float32)
     x[FLIPPED] = 1.0 - x[FLIPPED]
     (w1, b1), (w2, b2), (w_out, b_out) = _layers()
     x = np.tanh(np.tanh(x @ w1 + b1) @ w2 + b2) @ w_out + b_out
     mean, log_std = np.split(x.astype(np.float64), 2)
     action = np.clip(mean, -1.0, 1.0).astype(np.float32)
-    return Advice(action, std=np.exp(log_std))
+    return Advice(action, std=np.exp(log_std), mean=mean)

@@ -112,7 +112,7 @@
       g.lineTo(x0 + act[a] * 30, y0 - act[b] * 30); g.stroke(); g.lineWidth = 1;
     };
     arrow(s.proposal, "#2563eb");
-    arrow(s.executed, "#d97706");
+    arrow(s.executed_action, "#d97706");
   }
   const AX = ["x", "y", "z"];
 

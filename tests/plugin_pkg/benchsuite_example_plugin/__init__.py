@@ -138,7 +138,7 @@ class ExampleAlgorithm(Algorithm):
             step = session.step(self.act(session.obs))
             if step.info["takeover"]:  # the human's action, where it stepped in
                 self.inputs.append(_features(step.obs))
-                self.targets.append(step.info["behavior_action"])
+                self.targets.append(step.info["executed_action"])
             if session.env_steps % self.config.refit_every == 0 and self.inputs:
                 with session.timing("updates"):
                     self._fit()
