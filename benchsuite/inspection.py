@@ -2,7 +2,9 @@
 
 Stand-in agents: `random` (uniform actions), `expert` (the task's expert), `noisy-expert`
 (expert plus Gaussian noise of std `scale`, default 0.1), `slow-expert` (the expert's action
-times `scale`, default 0.5: slower, same intention). A user calibrates a human with it.
+times `scale`, default 0.5: slower, same intention). A user calibrates a human with it. An
+agent of one's own (a finished run's saved policy, `--agent-run`) shows how the human treats
+a policy that learned.
 """
 
 import numpy as np
@@ -46,10 +48,13 @@ def inspect_human(
     seed: int = 0,
     horizon: int | None = None,
     gamma: float = 0.99,
+    policy: Policy | None = None,
 ) -> dict:
+    """The human's figures over `steps` of the stand-in `agent`, or of `policy` (named
+    `agent`) when given."""
     human = make_human(human_spec, task, seed)
     env = SharedControl(task.make_env(seed, horizon), human)
-    policy = stand_in_agent(agent, task, agent_scale, seed)
+    policy = policy or stand_in_agent(agent, task, agent_scale, seed)
     obs, _ = env.reset(seed=seed)
     successes = []
     for _ in range(steps):

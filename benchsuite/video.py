@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from benchsuite.datasets.store import Recording
+from benchsuite.datasets.store import Dataset
 from benchsuite.errors import BadInput
 from benchsuite.tasks import Task
 
@@ -251,7 +251,7 @@ def record_policy(
     return played
 
 
-def episode_slices(recording: Recording) -> Iterator[slice]:
+def episode_slices(recording: Dataset) -> Iterator[slice]:
     """The rows of each of the recording's episodes, in order (an episode starts at t = 0)."""
     starts = [int(row) for row in np.flatnonzero(recording["t"] == 0)]
     for start, end in zip(starts, [*starts[1:], len(recording)], strict=True):
@@ -261,7 +261,7 @@ def episode_slices(recording: Recording) -> Iterator[slice]:
 def replay_episodes(
     video: VideoFile | None,
     task: Task,
-    recording: Recording,
+    recording: Dataset,
     episodes: int,
     frame_every: int = 1,
     horizon: int | None = None,

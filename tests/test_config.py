@@ -234,8 +234,8 @@ def test_a_typo_on_the_command_line_reads_as_the_same_typo_in_a_suite(suites):
     assert " ".join(result.stderr.split()) == expected
 
 
-def test_the_default_pvp_is_the_one_every_shipped_suite_runs():
-    """`{algo: pvp}` with nothing else is the PVP of the suites (PVP4Real's form, BC weight 20)."""
+def test_the_default_pvp_is_the_pvp_of_the_bench_metadrive_and_pilot_suites():
+    """`{algo: pvp}` with nothing else is their `pvp` (PVP4Real's form, BC weight 20)."""
     default = validate_algorithm({"algo": "pvp"})
     assert (default.form, default.bc_coef) == ("pvp4real", 20.0)
     for name in ("bench.yaml", "metadrive.yaml", "task-pilot.yaml"):

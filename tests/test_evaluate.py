@@ -90,3 +90,20 @@ def test_train_goals_are_the_first_goals_of_a_training_env_seeded_like_the_run(r
     assert shown.returncode == 0, shown.stderr
     report = json.loads(shown.stdout)
     assert report["goals"] == "train" and report["episodes"] == 3
+
+
+def test_a_saved_policy_stands_in_as_the_agent_a_human_is_inspected_over(runs):
+    """`human inspect --agent-run RUN`: the human over a run's saved policy. The expert's
+    saved policy is the human's own expert: never taken over."""
+    (expert,) = [run for run in runs if ".expert." in run.name]
+    done = run_cli(
+        "human", "inspect", "--task", "reach-v3", "--agent-run", str(expert), "--steps", "120",
+        "--horizon", "60", "--json",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report["agent"] == f"run {expert}" and report["steps"] == 120
+    assert report["intervention_rate"] == 0.0
+    other = run_cli("human", "inspect", "--task", "push-v3", "--agent-run", str(expert))
+    assert other.returncode == 2 and "Traceback" not in other.stderr
+    assert f"--agent-run {expert}: a run on reach-v3, not on push-v3" in flat(other.stderr)

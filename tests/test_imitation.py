@@ -11,9 +11,9 @@ from benchsuite.algorithms.imitation import (
     ROLLOUT,
     BCConfig,
     BehaviourCloning,
-    Dataset,
     HGDAgger,
     HGDAggerConfig,
+    LabelledRows,
     Sirius,
     SiriusConfig,
 )
@@ -215,8 +215,8 @@ def test_sirius_weights_follow_the_configured_shares():
     assert got[ROLLOUT] == pytest.approx(0.5)
 
 
-def _dataset(labels: list[int]) -> Dataset:
-    data = Dataset()
+def _dataset(labels: list[int]) -> LabelledRows:
+    data = LabelledRows()
     for i, label in enumerate(labels):
         data.add([float(i)], [0.0], label)
     return data

@@ -21,7 +21,7 @@ from benchsuite.datasets.judge import (
     takeover_runs,
     trend,
 )
-from benchsuite.datasets.store import Recording, read_dataset, write_dataset
+from benchsuite.datasets.store import Dataset, read_dataset, write_dataset
 from benchsuite.errors import BadInput
 from benchsuite.humans import make_human
 from benchsuite.inspection import stand_in_agent
@@ -41,7 +41,7 @@ def make_dataset(
     seed: int = 0,
     agent: str = "noisy-expert",
     scale: float | None = 0.6,
-) -> Recording:
+) -> Dataset:
     """A dataset TASK/NAME made by the simulated `human` over a stand-in agent (no learning:
     fast), written and read back as `benchsuite collect` does."""
     task = TASKS.get(TASK)
@@ -104,7 +104,7 @@ def dataset(tmp_path_factory):
     """dataset(name): the dataset of HUMANS[name] (made once per module)."""
     root, made = tmp_path_factory.mktemp("judged"), {}
 
-    def get(name: str) -> Recording:
+    def get(name: str) -> Dataset:
         if name not in made:
             human, seed = HUMANS[name]
             made[name] = make_dataset(root, f"{name}-v0", human, seed=seed)
@@ -212,7 +212,7 @@ def test_the_judge_needs_only_who_was_in_control(dataset, task):
         "violation", "human_error", "missed", "takeover_start") else values
         for name, values in recording.arrays.items()
     }  # fmt: skip
-    person = Recording(recording.id, {"task": TASK}, wiped, recording.goals)
+    person = Dataset(recording.id, {"task": TASK}, wiped, recording.goals)
     assert judge(person, task) == judge(recording, task)
 
 

@@ -13,7 +13,7 @@ import pytest
 from conftest import flat, run_cli
 from test_judge import make_dataset
 
-from benchsuite.datasets.store import Recording
+from benchsuite.datasets.store import Dataset
 from benchsuite.errors import BadInput
 from benchsuite.tasks.base import Task
 from benchsuite.video import (
@@ -47,7 +47,7 @@ needs_rendering = pytest.mark.skipif(
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory) -> tuple[Path, Recording]:
+def dataset(tmp_path_factory) -> tuple[Path, Dataset]:
     """(a results folder, its dataset of 150 steps: a perfect human over a stand-in agent)."""
     results = tmp_path_factory.mktemp("replay")
     human = {"epsilon": 0.0, "kappa": 0.0}

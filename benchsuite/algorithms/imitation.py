@@ -89,7 +89,7 @@ class SiriusConfig(HGDAggerConfig):
     pre_window: int = Field(15, ge=0, description="agent steps before a takeover start")
 
 
-class Dataset:
+class LabelledRows:
     """Rows of (obs, action, label), in the order of the env steps that made them."""
 
     def __init__(self):
@@ -113,7 +113,7 @@ class Dataset:
 
 
 class ImitationLearner(Algorithm):
-    """An MLP policy fit by weighted regression onto the actions of a Dataset."""
+    """An MLP policy fit by weighted regression onto the actions of its LabelledRows."""
 
     config: ImitationConfig
     preloads_datasets = True
@@ -127,7 +127,7 @@ class ImitationLearner(Algorithm):
         obs_dim, act_dim = observation_space.shape[0], action_space.shape[0]
         self.policy = mlp_policy(obs_dim, act_dim, config.hidden).to(device)
         self.optimizer = torch.optim.Adam(self.policy.parameters(), lr=config.learning_rate)
-        self.data = Dataset()
+        self.data = LabelledRows()
         self.fits = 0
         self.fitted_rows = 0  # rows of the dataset at the last fit
 

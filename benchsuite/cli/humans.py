@@ -5,6 +5,7 @@ simulated human fitted to that dataset, and whether the fit holds)."""
 
 import argparse
 import json
+from pathlib import Path
 
 from rich.table import Table
 
@@ -34,16 +35,20 @@ def cmd_human_inspect(args: argparse.Namespace) -> int:
 
     task = TASKS.get(args.task)
     spec = human_spec(args)
-    with console.status(f"running the human over a {args.agent} agent on {task.name}"):
+    agent, policy = args.agent, None
+    if args.agent_run is not None:
+        agent, policy = f"run {args.agent_run}", _saved_agent(Path(args.agent_run), task)
+    with console.status(f"running the human over a {agent} agent on {task.name}"):
         report = inspect_human(
             task,
             spec,
-            args.agent,
+            agent,
             args.agent_scale,
             args.steps,
             args.seed,
             args.horizon,
             args.gamma,
+            policy,
         )
     if args.json:
         print(json.dumps(report, indent=2))
@@ -52,7 +57,7 @@ def cmd_human_inspect(args: argparse.Namespace) -> int:
         ", ".join(f"{key}={value}" for key, value in spec.items() if key != "model") or "defaults"
     )
     table = Table(
-        title=f"simulated human ({human}) over a {args.agent} agent on {task.name}, "
+        title=f"simulated human ({human}) over a {agent} agent on {task.name}, "
         f"{report['steps']} steps, seed {args.seed}"
     )
     table.add_column("figure")
@@ -62,6 +67,16 @@ def cmd_human_inspect(args: argparse.Namespace) -> int:
         table.add_row(key, fmt(report[key]), meaning)
     console.print(table)
     return 0
+
+
+def _saved_agent(run_dir: Path, task):
+    """The deterministic policy a finished run on `task` saved."""
+    from benchsuite.saved import load_policy
+
+    algorithm, run_task, _ = load_policy(run_dir)
+    if run_task.name != task.name:
+        raise BadInput(f"--agent-run {run_dir}: a run on {run_task.name}, not on {task.name}")
+    return algorithm.act
 
 
 def cmd_human_calibrate(args: argparse.Namespace) -> int:
@@ -261,6 +276,11 @@ def add_human(commands) -> None:
     human_flags(inspect)
     inspect.add_argument(
         "--agent", choices=AGENTS, default="random", help="the stand-in agent that proposes"
+    )
+    inspect.add_argument(
+        "--agent-run",
+        metavar="RUN_DIR",
+        help="a finished run on --task: its saved policy proposes, in place of --agent",
     )
     inspect.add_argument(
         "--agent-scale",

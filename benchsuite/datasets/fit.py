@@ -5,7 +5,7 @@ minimum takeover length and fatigue read off the recorded steps."""
 import numpy as np
 
 from benchsuite.datasets.judge import decision_flags, judge_steps, judged_steps, takeover_runs
-from benchsuite.datasets.store import Recording
+from benchsuite.datasets.store import Dataset
 from benchsuite.humans.simulated import (
     FatigueConfig,
     SimulatedHumanConfig,
@@ -104,7 +104,7 @@ def fit_fatigue(steps: dict, delay: int) -> tuple[FatigueConfig, float, float]:
 
 
 def fit(
-    recording: Recording,
+    recording: Dataset,
     task: Task,
     rule: str | None = None,
     threshold: float | None = None,

@@ -11,7 +11,7 @@ from benchsuite.datasets.judge import (
     reaction_delays,
     takeover_runs,
 )
-from benchsuite.datasets.store import Recording
+from benchsuite.datasets.store import Dataset
 from benchsuite.humans.simulated import (
     SimulatedHuman,
     SimulatedHumanConfig,
@@ -20,7 +20,7 @@ from benchsuite.humans.simulated import (
 from benchsuite.tasks import Task
 
 
-def replay(recording: Recording, task: Task, config: SimulatedHumanConfig, seed: int = 0) -> dict:
+def replay(recording: Dataset, task: Task, config: SimulatedHumanConfig, seed: int = 0) -> dict:
     """Judged step arrays (as `judged_steps` gives) of a simulated human with `config` over the
     dataset's recorded states and agent proposals, step by step: an open-loop replay (the
     states are the recorded ones, whatever this human does)."""
@@ -127,7 +127,7 @@ def compared_figures(sums: np.ndarray) -> np.ndarray:
 
 
 def fit_holds(
-    recording: Recording,
+    recording: Dataset,
     task: Task,
     config: SimulatedHumanConfig,
     seed: int | None = None,

@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from benchsuite.datasets.store import Recording
+from benchsuite.datasets.store import Dataset
 from benchsuite.errors import BadInput
 from benchsuite.humans.rules import make_rule
 from benchsuite.humans.simulated import (
@@ -49,7 +49,7 @@ two-sided 0.05 / 3), so that a fatigue-free person shows a drift in 1 of 20 runs
 # --- the rule's judgement of the recorded steps ----------------------------------------------
 
 
-def dataset_rule(recording: Recording, task: Task) -> tuple[str, float | None]:
+def dataset_rule(recording: Dataset, task: Task) -> tuple[str, float | None]:
     """The intention rule (and threshold) of the dataset's human on `task`; the task's default
     where its metadata names none (a person's dataset need not)."""
     human = recording.metadata.get("human") or {}
@@ -57,7 +57,7 @@ def dataset_rule(recording: Recording, task: Task) -> tuple[str, float | None]:
 
 
 def judged_steps(
-    recording: Recording, task: Task, rule: str | None = None, threshold: float | None = None
+    recording: Dataset, task: Task, rule: str | None = None, threshold: float | None = None
 ) -> dict:
     """The arrays `judge_steps` reads: C(s, proposal) and C(s, executed action) judged again at
     every step (`rule` None: the dataset's), with `takeover`, `t` and `episode_end`, and the
@@ -315,7 +315,7 @@ def _figures(record: dict, runs: dict, delays: np.ndarray, gamma: float, full: b
 
 
 def judge(
-    recording: Recording,
+    recording: Dataset,
     task: Task,
     rule: str | None = None,
     threshold: float | None = None,

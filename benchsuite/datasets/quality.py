@@ -17,7 +17,7 @@ functions; the intention rule and the expert are the dataset's human's and the t
 
 import numpy as np
 
-from benchsuite.datasets.store import Recording
+from benchsuite.datasets.store import Dataset
 from benchsuite.humans.simulated import SimulatedHuman, SimulatedHumanConfig
 from benchsuite.tasks import Task
 
@@ -46,7 +46,7 @@ def goal_distances(goals: list, reference: list) -> np.ndarray:
 
 
 def quality(
-    recording: Recording,
+    recording: Dataset,
     task: Task,
     agreement_tolerance: float = 0.1,
     coverage_radius: float = 0.05,

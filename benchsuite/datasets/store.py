@@ -64,7 +64,7 @@ def dataset_dir(identifier: str, root: Path | None = None) -> Path:
 
 
 @dataclass
-class Recording:
+class Dataset:
     """A dataset's steps as flat arrays in step order (one row per env step), with where each
     episode ends, each episode's goal, and the benchsuite metadata."""
 
@@ -130,7 +130,7 @@ def _environment(name: str, value: str):
 
 def write_dataset(
     identifier: str, episodes: list, env_spec, metadata: dict, root: Path, replace: bool = False
-) -> Recording:
+) -> Dataset:
     """Writes `episodes` (Minari episode buffers) as dataset `identifier`, adds the content hash
     to `metadata` and stores it; returns the dataset as read back. The dataset appears under
     its final name only once complete (a killed collection leaves no dataset behind)."""
@@ -214,7 +214,7 @@ def _remove_stale_staging(staging: Path) -> None:
 
 def read_dataset(
     identifier: str, root: Path | None = None, expected_hash: str | None = None
-) -> Recording:
+) -> Dataset:
     """The dataset `identifier`, its content checked against its recorded hash (and against
     `expected_hash` when given: the hash a run was planned with)."""
     import minari
@@ -250,11 +250,11 @@ def read_dataset(
     return recording
 
 
-def _hash_of(recording: Recording) -> str:
+def _hash_of(recording: Dataset) -> str:
     return content_hash(recording.arrays, recording.goals, recording.metadata["human"])
 
 
-def _recording(identifier: str, dataset, metadata: dict) -> Recording:
+def _recording(identifier: str, dataset, metadata: dict) -> Dataset:
     columns: dict[str, list] = {name: [] for name in ARRAY_FIELDS}
     goals = []
     episodes = list(dataset.iterate_episodes())
@@ -283,7 +283,7 @@ def _recording(identifier: str, dataset, metadata: dict) -> Recording:
         arrays[name] = arrays[name].astype(dtype)
     arrays["actions"] = arrays["actions"].astype(np.float32)
     arrays["rewards"] = arrays["rewards"].astype(np.float64)
-    return Recording(identifier, metadata, arrays, goals)
+    return Dataset(identifier, metadata, arrays, goals)
 
 
 def verified_hash(identifier: str, root: Path | None = None) -> str:

@@ -40,7 +40,7 @@ class Human(ABC, Generic[ConfigT]):
     config: ConfigT
 
     recording: Any = None
-    """A dataset of human interventions (benchsuite.datasets.store.Recording) that training
+    """A dataset of human interventions (benchsuite.datasets.store.Dataset) that training
     preloads into the algorithm before `learn`, or None."""
 
     @property

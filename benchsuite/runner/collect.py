@@ -14,7 +14,7 @@ from benchsuite.algorithms import algorithm_class, validate_algorithm
 from benchsuite.budget import Budget
 from benchsuite.datasets.recipe import DatasetRecipe
 from benchsuite.datasets.store import (
-    Recording,
+    Dataset,
     dataset_dir,
     dataset_id,
     read_dataset,
@@ -40,7 +40,7 @@ def collect(
     force: bool = False,
     on_progress=None,
     exist_ok: bool = False,
-) -> Recording:
+) -> Dataset:
     """Runs the recipe on the task and writes the dataset TASK/NAME under `root`. While
     another process collects the same dataset (a claim file), this one waits for it; a
     dataset that exists then is an error, or, with `exist_ok`, returned as it is."""
@@ -77,7 +77,7 @@ def made_by(recipe: DatasetRecipe, budget: Budget, task: str) -> dict:
     }
 
 
-def _collect(task_name: str, name: str, made: dict, root, force, on_progress) -> Recording:
+def _collect(task_name: str, name: str, made: dict, root, force, on_progress) -> Dataset:
     identifier = dataset_id(task_name, name)
     budget = Budget(**made["budget"])
     human = made["human"]
