@@ -26,6 +26,7 @@ REPORTS = {
         *("--reference", "hg_dagger=baselines/external/pvp4real-hg-dagger"),
         *("--reference", "bc=baselines/external/pvp4real-bc"),
     ],
+    "baselines/metadrive-pvp4real-one-difference": [],
     "baselines/pvp-forms": ["--vs", "pvp4real_bc20"],
     "baselines/default-pvp": [],
     "baselines/imitation-refits": [],
