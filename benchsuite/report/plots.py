@@ -21,6 +21,7 @@ they share); a figure with nothing to show returns None. Pure drawing: every num
 the runs' files and the report.
 """
 
+import warnings
 from collections import defaultdict
 from collections.abc import Callable
 from pathlib import Path
@@ -383,7 +384,9 @@ def _mean_log(logs: list[dict[str, np.ndarray]], key: str):
         return None, None
     length = min(len(s) for s in series)
     x = next(log["env_steps"] for log in logs if key in log)[:length]
-    return x, np.nanmean(np.array([s[:length] for s in series]), axis=0)
+    with warnings.catch_warnings():  # a point no run logged is a gap in the line, not news
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return x, np.nanmean(np.array([s[:length] for s in series]), axis=0)
 
 
 def _diagnostics(algo: str) -> tuple[str, ...]:
