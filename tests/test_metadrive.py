@@ -210,35 +210,34 @@ def test_the_lidar_task_observes_the_values_without_the_nearest_vehicles():
         lidar_env.close()
 
 
-@needs_metadrive
-def test_the_lidar_task_s_human_needs_an_expert_that_reads_its_observation(tmp_path):
-    path = tmp_path / "lidar.yaml"
+def _refused(tmp_path, task: str, human: str) -> tuple[Path, str]:
+    """A one-task suite with that human, validated: it must be a file error (exit 2, no
+    traceback); its path and the error's text."""
+    path = tmp_path / "bad.yaml"
     path.write_text(
-        "name: lidar\nseeds: 1\nbudget: {env_steps: 10, eval_every: 5, eval_episodes: 1}\n"
-        "tasks: [metadrive-safe-lidar-v0]\nhumans:\n  h: {model: simulated}\n"
-        "algorithms:\n  pvp: {algo: pvp}\n"
+        "name: bad\nseeds: 1\nbudget: {env_steps: 10, eval_every: 5, eval_episodes: 1}\n"
+        f"tasks: [{task}]\nhumans:\n  h: {human}\nalgorithms:\n  pvp: {{algo: pvp}}\n"
     )
     done = run_cli("validate", str(path))
     assert done.returncode == 2 and "Traceback" not in done.stderr
+    return path, flat(done.stderr)
+
+
+@needs_metadrive
+def test_the_lidar_task_s_human_needs_an_expert_that_reads_its_observation(tmp_path):
+    path, error = _refused(tmp_path, "metadrive-safe-lidar-v0", "{model: simulated}")
     assert (
-        "metadrive-safe-lidar-v0 observes 259 values; MetaDrive's expert reads 275: give the "
-        "human an expert that reads 259 (expert: {checkpoint: PATH})" in flat(done.stderr)
+        f"{path}:6: humans.h: metadrive-safe-lidar-v0 observes 259 values; MetaDrive's expert "
+        "reads 275: give the human an expert that reads 259 (expert: {checkpoint: PATH})" in error
     )
 
 
 @needs_metadrive
 def test_a_rule_that_cannot_judge_driving_is_a_file_error(tmp_path):
-    path = tmp_path / "bad.yaml"
-    path.write_text(
-        "name: bad\nseeds: 1\nbudget: {env_steps: 10, eval_every: 5, eval_episodes: 1}\n"
-        "tasks: [metadrive-safe-v0]\nhumans:\n  h: {model: simulated, rule: direction}\n"
-        "algorithms:\n  pvp: {algo: pvp}\n"
-    )
-    done = run_cli("validate", str(path))
-    assert done.returncode == 2 and "Traceback" not in done.stderr
+    path, error = _refused(tmp_path, "metadrive-safe-v0", "{model: simulated, rule: direction}")
     assert (
         f"{path}:6: humans.h: rule 'direction' cannot judge the actions of metadrive-safe-v0; "
-        "rules for metadrive tasks: density, gap_linf, gap_l2" in flat(done.stderr)
+        "rules for metadrive tasks: density, gap_linf, gap_l2" in error
     )
 
 
