@@ -277,7 +277,7 @@ def _check_humans_given(suite: Suite, path: Path, lines: Lines) -> list[str]:
 
 def _check_recorded_humans(suite: Suite, path: Path, lines: dict) -> list[str]:
     """Every algorithm that learns from a human must take in a recorded human's dataset."""
-    recorded = [name for name, spec in suite.humans.items() if human_class(spec).dataset(spec)]
+    recorded = [name for name, spec in suite.humans.items() if human_class(spec).dataset_name(spec)]
     if not recorded:
         return []
     problems = []

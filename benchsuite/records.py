@@ -144,10 +144,10 @@ class RunSummary(BaseModel):
 
     run_id: str  # TASK.ALGORITHM.HUMAN.sSEED-HASH (the run's folder)
     suite: str  # the suite's name
-    algorithm: str  # the suite's label for the algorithm configuration
-    algo: str  # the registered algorithm
+    algorithm_label: str  # the suite's label for the algorithm entry
+    algorithm_name: str  # the registered algorithm (the entry's `algo`)
     task: str  # the task's name
-    human: str | None  # the suite's label for the human (None: the algorithm uses none)
+    human_label: str | None  # the suite's label for the human (None: the algorithm uses none)
     seed: int
     status: Status
     env_steps: int | None = None  # env steps trained (a pruned run's, up to its last point)
@@ -188,10 +188,10 @@ class RunSummary(BaseModel):
         return cls(
             run_id=spec.run_id,
             suite=spec.suite,
-            algorithm=spec.algorithm_label,
-            algo=spec.algorithm_config["algo"],
+            algorithm_label=spec.algorithm_label,
+            algorithm_name=spec.algorithm_config["algo"],
             task=spec.task,
-            human=spec.human_label,
+            human_label=spec.human_label,
             seed=spec.seed,
             status=status,
             **figures,
@@ -219,7 +219,16 @@ KEYS_WHERE_SET = ("train_success", "dependence", "error")
 success, which runs before it was recorded lack."""
 
 
-LABELS = ("run_id", "suite", "algorithm", "algo", "task", "human", "seed", "status")
+LABELS = (
+    "run_id",
+    "suite",
+    "algorithm_label",
+    "algorithm_name",
+    "task",
+    "human_label",
+    "seed",
+    "status",
+)
 SUMMARY_FIGURES = tuple(
     name for name in RunSummary.model_fields if name not in LABELS and name != "error"
 )
@@ -240,10 +249,20 @@ def read_summary(run_dir: Path) -> RunSummary | None:
     return validate(RunSummary, _current_schema(data), str(run_dir / SUMMARY_FILE))
 
 
+SUMMARY_LABELS_BEFORE = {
+    "algorithm": "algorithm_label",
+    "algo": "algorithm_name",
+    "human": "human_label",
+}
+"""The label keys of summary.json files written before the glossary, and their names now."""
+
+
 def _current_schema(summary: dict) -> dict:
-    """Summaries written before `total_human_steps` existed (2026-12-16) counted a recorded
-    human's dataset in `human_steps`; today `human_steps` is the online human's alone. (The
-    figures added since are None in older files.)"""
+    """A summary in today's keys: files written before the glossary name the labels
+    `algorithm`, `algo` and `human`; files written before `total_human_steps` existed
+    (2026-12-16) counted a recorded human's dataset in `human_steps`, today the online
+    human's alone. (The figures added since are None in older files.)"""
+    summary = {SUMMARY_LABELS_BEFORE.get(key, key): value for key, value in summary.items()}
     if "total_human_steps" in summary or summary.get("human_steps") is None:
         return summary
     dataset = summary.get("dataset_human_steps") or 0

@@ -4,8 +4,8 @@ the budget, periodic evaluation of the agent alone on the fixed goals, and the r
 Algorithms drive the session; the session never calls into the algorithm except its policy
 (for evaluation) and `curve_extras` (figures for the curve):
 
-    if human is not None and human.recording is not None:
-        algorithm.preload(human.recording)
+    if human is not None and human.dataset is not None:
+        algorithm.preload(human.dataset)
     session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation)
     algorithm.learn(session)        # loops `while session.running: session.step(action)`
     result = session.result()
@@ -182,7 +182,7 @@ class Session:
         self.env, self.control, self.recorder = training_env(
             task, budget, seed, human, record_episodes
         )
-        self.recording = human.recording if human is not None else None
+        self.dataset = human.dataset if human is not None else None
         self.on_progress = on_progress  # called as (env steps, last success) now and then
         self.on_evaluation = on_evaluation  # called with each new point of the curve
         self.env_steps = 0
@@ -211,7 +211,7 @@ class Session:
     @property
     def dataset_human_steps(self) -> int:
         """Human-controlled steps of the recorded human's dataset (0 without one)."""
-        return self.recording.human_steps if self.recording is not None else 0
+        return self.dataset.human_steps if self.dataset is not None else 0
 
     @property
     def human_steps(self) -> int:
@@ -369,8 +369,8 @@ def train(
     cls = type(algorithm)
     budget = budget.for_algorithm(cls.uses_human)
     human = _human(human_config, task, seed) if cls.uses_human else None
-    if human is not None and human.recording is not None:
-        algorithm.preload(human.recording)
+    if human is not None and human.dataset is not None:
+        algorithm.preload(human.dataset)
     session = Session(
         task, human, budget, seed, algorithm, on_progress, on_evaluation, record_episodes
     )

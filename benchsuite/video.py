@@ -3,7 +3,7 @@
     with VideoFile(Path("policy.mp4"), parse_size("320x240")) as video:
         played = record_policy(video, task, policy, task.eval_goals(1), horizon=500)
     with VideoFile(Path("replay.mp4"), (320, 240)) as video:
-        replayed = replay_episodes(video, task, recording, episodes=1)  # video=None: no frames
+        replayed = replay_episodes(video, task, dataset, episodes=1)  # video=None: no frames
 
 Each frame carries a border in the colour of who chose the action that led to it (blue: the
 agent, orange: the human) and a label: the episode, the step, who was in control and whether
@@ -251,22 +251,22 @@ def record_policy(
     return played
 
 
-def episode_slices(recording: Dataset) -> Iterator[slice]:
-    """The rows of each of the recording's episodes, in order (an episode starts at t = 0)."""
-    starts = [int(row) for row in np.flatnonzero(recording["t"] == 0)]
-    for start, end in zip(starts, [*starts[1:], len(recording)], strict=True):
+def episode_slices(dataset: Dataset) -> Iterator[slice]:
+    """The rows of each of the dataset's episodes, in order (an episode starts at t = 0)."""
+    starts = [int(row) for row in np.flatnonzero(dataset["t"] == 0)]
+    for start, end in zip(starts, [*starts[1:], len(dataset)], strict=True):
         yield slice(start, end)
 
 
 def replay_episodes(
     video: VideoFile | None,
     task: Task,
-    recording: Dataset,
+    dataset: Dataset,
     episodes: int,
     frame_every: int = 1,
     horizon: int | None = None,
 ) -> list[Played]:
-    """The recording's first `episodes` episodes replayed open loop: each reset to its stored
+    """The dataset's first `episodes` episodes replayed open loop: each reset to its stored
     goal, its recorded actions executed; each frame marked human or agent from the stored
     `takeover`, each episode's drift the largest |replayed - recorded| observation. Without a
     video nothing is rendered (the drift alone)."""
@@ -274,19 +274,19 @@ def replay_episodes(
     env = renderer.env if renderer else task.make_env(0, horizon)
     played = []
     try:
-        for episode, rows in enumerate(episode_slices(recording), 1):
+        for episode, rows in enumerate(episode_slices(dataset), 1):
             if episode > episodes:
                 break
-            goal = recording.goals[episode - 1]
+            goal = dataset.goals[episode - 1]
             obs, _ = env.reset(seed=0 if episode == 1 else None, options={"goal": goal})
-            drift = float(np.max(np.abs(obs - recording["obs"][rows.start])))
+            drift = float(np.max(np.abs(obs - dataset["obs"][rows.start])))
             frames, success, steps = 0, False, 0
             for row in range(rows.start, rows.stop):
-                obs, _, terminated, truncated, info = env.step(recording["actions"][row])
+                obs, _, terminated, truncated, info = env.step(dataset["actions"][row])
                 steps += 1
-                drift = max(drift, float(np.max(np.abs(obs - recording["next_obs"][row]))))
+                drift = max(drift, float(np.max(np.abs(obs - dataset["next_obs"][row]))))
                 success = bool(info["is_success"])
-                human = bool(recording["takeover"][row])
+                human = bool(dataset["takeover"][row])
                 if renderer:
                     who = "human" if human else "agent"
                     frames += renderer.frame(steps, human, _label(episode, steps, who, success))

@@ -222,7 +222,7 @@ def test_a_suite_collects_its_missing_datasets_then_trains_every_algorithm_on_th
     summaries = [
         json.loads(p.read_text()) for p in (tmp_path / "r" / "shared").glob("*/summary.json")
     ]
-    assert {s["algorithm"] for s in summaries} == {"pvp", "bc"}
+    assert {s["algorithm_label"] for s in summaries} == {"pvp", "bc"}
     for summary in summaries:
         assert summary["status"] == "done"
         assert summary["dataset_human_steps"] == recording.human_steps

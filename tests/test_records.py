@@ -14,6 +14,7 @@ from benchsuite.files import write_json
 from benchsuite.records import (
     KEYS_WHERE_SET,
     SUMMARY_FIGURES,
+    SUMMARY_LABELS_BEFORE,
     CurvePoint,
     RunSpec,
     RunSummary,
@@ -26,15 +27,20 @@ BASELINES = Path(__file__).resolve().parents[1] / "baselines"
 SUMMARIES = sorted(BASELINES.glob("*/*/summary.json"))
 
 
-def test_every_committed_summary_loads_and_todays_round_trip_byte_for_byte(tmp_path):
+def test_every_committed_summary_loads_and_todays_round_trip_exactly(tmp_path):
+    """Every committed summary.json reads (the labels of files before the glossary as
+    `algorithm`, `algo` and `human`), and one in today's schema writes back what it read."""
     assert len(SUMMARIES) > 100
     current = 0
     for file in SUMMARIES:
         summary = read_summary(file.parent)
         assert summary.status == "done" and summary.final_success is not None
-        if list(json.loads(file.read_text())) == list(summary.to_file()):  # today's schema
+        written = json.loads(file.read_text())
+        renamed = {SUMMARY_LABELS_BEFORE.get(key, key): value for key, value in written.items()}
+        if list(renamed) == list(summary.to_file()):  # today's schema, labels aside
             write_summary(tmp_path, summary)
-            assert (tmp_path / "summary.json").read_bytes() == file.read_bytes(), file
+            again = json.loads((tmp_path / "summary.json").read_text())
+            assert list(again.items()) == list(renamed.items()), file
             current += 1
     assert current > 100
 
@@ -81,6 +87,11 @@ def test_a_summary_file_has_the_fields_in_order_with_nulls_and_some_keys_only_wh
     spec = RunSpec("t", "reach-v3", "pvp", {"algo": "pvp"}, "careful", {}, 0, budget)
     failed = RunSummary.of_spec(spec, "failed", wall_s=1.5, error="ValueError: no")
     data = failed.to_file()
+    labels = ["run_id", "suite", "algorithm_label", "algorithm_name", "task", "human_label"]
+    assert list(data)[:6] == labels and (data["algorithm_label"], data["human_label"]) == (
+        "pvp",
+        "careful",
+    )
     always = [key for key in SUMMARY_FIGURES if key not in KEYS_WHERE_SET]
     assert list(data)[8:-1] == always and list(data)[-1] == "error"
     assert data["final_success"] is None and data["wall_s"] == 1.5

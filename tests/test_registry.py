@@ -303,7 +303,7 @@ def test_the_plugin_algorithm_trains_in_the_bench_by_set(plugin_site, tmp_path):
     result = _run_with_plugin(plugin_site, args)
     assert result.returncode == 0, result.stdout + result.stderr
     (summary,) = [json.loads(path.read_text()) for path in tmp_path.glob("bench/*/summary.json")]
-    assert (summary["status"], summary["algo"], summary["env_steps"]) == (
+    assert (summary["status"], summary["algorithm_name"], summary["env_steps"]) == (
         "done",
         "example-algorithm",
         200,

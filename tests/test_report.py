@@ -28,10 +28,10 @@ def results(tmp_path):
                 summary = {
                     "run_id": f"{task}.{algorithm}.careful.s{seed}",
                     "suite": "suite",
-                    "algorithm": algorithm,
-                    "algo": algorithm,
+                    "algorithm_label": algorithm,
+                    "algorithm_name": algorithm,
                     "task": task,
-                    "human": "careful",
+                    "human_label": "careful",
                     "seed": seed,
                     "status": "done",
                     "final_success": success,
@@ -44,7 +44,13 @@ def results(tmp_path):
                 }
                 table[(algorithm, task, seed)] = summary
                 write_run(folder, summary, {"algo": algorithm})
-    failed = {**summary, "run_id": "broken", "algorithm": "pvp", "status": "failed", "seed": 9}
+    failed = {
+        **summary,
+        "run_id": "broken",
+        "algorithm_label": "pvp",
+        "status": "failed",
+        "seed": 9,
+    }
     write_run(folder, failed, {"algo": "pvp"})
     return folder, table
 
@@ -57,9 +63,9 @@ def write_run(folder, summary: dict, algorithm: dict, started: str = "2026-12-16
     spec = RunSpec(
         summary["suite"],
         summary["task"],
-        summary["algorithm"],
+        summary["algorithm_label"],
         algorithm,
-        summary["human"],
+        summary["human_label"],
         {"model": "simulated", "epsilon": 0.0, "kappa": 0.0},
         summary["seed"],
         Budget(env_steps=100, eval_every=50),
@@ -125,9 +131,9 @@ def test_a_result_entirely_below_its_baseline_is_flagged(tmp_path, results):
     worse = tmp_path / "worse"
     for summary_file in folder.glob("*/summary.json"):
         summary = json.loads(summary_file.read_text())
-        if summary["algorithm"] == "bc":
+        if summary["algorithm_label"] == "bc":
             summary["final_success"] = 0.0
-        write_run(worse, summary, {"algo": summary["algorithm"]})
+        write_run(worse, summary, {"algo": summary["algorithm_label"]})
     report = report_json(str(worse), "--baseline", str(folder))
     rows = {row["algorithm"]: row for row in report["leaderboard"]}
     assert rows["bc"]["below_baseline"] is True
@@ -196,9 +202,9 @@ def test_humans_that_differ_in_noise_get_the_success_and_violations_plot(tmp_pat
                         "suite": "noise",
                         "status": "done",
                         "task": "reach-v3",
-                        "algorithm": algorithm,
-                        "algo": algorithm,
-                        "human": f"e{epsilon}k{kappa}",
+                        "algorithm_label": algorithm,
+                        "algorithm_name": algorithm,
+                        "human_label": f"e{epsilon}k{kappa}",
                         "seed": seed,
                         "final_success": 1.0 - epsilon,
                         "violations_discounted": kappa + seed,

@@ -28,10 +28,10 @@ TINY = [
 SUMMARY_KEYS = {
     "run_id",
     "suite",
-    "algorithm",
-    "algo",
+    "algorithm_label",
+    "algorithm_name",
     "task",
-    "human",
+    "human_label",
     "seed",
     "status",
     "env_steps",
@@ -168,8 +168,8 @@ def test_a_suite_runs_on_two_workers_writes_its_files_and_resumes(tmp_path):
         curve = (run / "curve.csv").read_text().splitlines()
         assert curve[0].startswith("env_steps,success,return,human_steps,intervention_rate")
         assert len(curve) == 1 + 3  # points at 0, 150, 300
-        if summary["algo"] == "expert":
-            assert summary["human"] is None and summary["human_steps"] is None
+        if summary["algorithm_name"] == "expert":
+            assert summary["human_label"] is None and summary["human_steps"] is None
             assert summary["final_success"] == 1.0
             assert time_s["updates"] == 0 and time_s["human"] == 0
         else:  # one meaning per field; the discounted bound never fails
@@ -293,8 +293,10 @@ def test_the_executions_log_survives_a_line_cut_short_and_counts_only_runs_train
     from benchsuite.runner.execute import Outcome
 
     def summary(run_id: str, status: str, wall_s: float | None = None) -> RunSummary:
-        labels = {"suite": "t", "algorithm": "a", "algo": "pvp", "task": "reach-v3", "seed": 0}
-        return RunSummary(run_id=run_id, human=None, status=status, wall_s=wall_s, **labels)
+        labels = {"suite": "t", "algorithm_label": "a", "algorithm_name": "pvp", "task": "reach-v3"}
+        return RunSummary(
+            run_id=run_id, human_label=None, seed=0, status=status, wall_s=wall_s, **labels
+        )
 
     log = tmp_path / "executions.jsonl"
     append_json_line(log, {"n": 1})

@@ -384,10 +384,10 @@ def test_the_objectives_are_computed_from_the_run_files(tmp_path):
             RunSummary(
                 run_id=run_id,
                 suite="tiny",
-                algorithm="pvp",
-                algo="pvp",
+                algorithm_label="pvp",
+                algorithm_name="pvp",
                 task="reach-v3",
-                human="careful",
+                human_label="careful",
                 seed=seed,
                 status="done",
                 final_success=final,

@@ -282,7 +282,7 @@ def test_a_person_in_the_browser(tmp_path, caplog, monkeypatch):
     assert fitted.rule == "direction"
     monkeypatch.setenv("BENCHSUITE_DATASETS", str(datasets))  # a suite's recorded human reads it
     recorded = make_human({"model": "dataset", "dataset": "browser-v0"}, task, 0)
-    assert recorded.recording.human_steps == takeover.sum()
+    assert recorded.dataset.human_steps == takeover.sum()
     print(f"browser part {browser_s:.1f} s; figures {json.dumps(figures)[:300]}")
 
 

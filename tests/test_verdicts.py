@@ -144,9 +144,9 @@ def _cells_summaries(cells: dict[str, np.ndarray], tasks: list[str]) -> list[Run
         RunSummary(
             run_id=f"{task}.{name}.h.s{seed}",
             suite="t",
-            algorithm=name,
-            algo="pvp",
-            human="h",
+            algorithm_label=name,
+            algorithm_name="pvp",
+            human_label="h",
             task=task,
             seed=seed,
             status="done",
@@ -243,7 +243,7 @@ def test_a_group_side_is_its_best_member_with_the_pairs_intervals_combined():
 def _committed_pairs(folder: str, algorithm: str, vs: str) -> np.ndarray:
     """The (seeds, tasks) paired differences of two labels of a committed baseline."""
     runs = [run.summary for run in load_runs(ROOT / "baselines" / folder)]
-    scores = {(s.algorithm, s.task, s.seed): s.score for s in runs if s.status == "done"}
+    scores = {(s.algorithm_label, s.task, s.seed): s.score for s in runs if s.status == "done"}
     tasks = sorted({s.task for s in runs})
     seeds = sorted({s.seed for s in runs})
     return np.array([[scores[algorithm, t, s] - scores[vs, t, s] for t in tasks] for s in seeds])

@@ -114,7 +114,7 @@ class Algorithm(ABC):
     def bind(self, task) -> None:
         """Called once with the run's task before the first evaluation (the expert needs it)."""
 
-    def preload(self, recording) -> None:
+    def preload(self, dataset) -> None:
         """Takes in a recorded human's dataset (benchsuite.datasets.store.Dataset) before
         `learn`; an algorithm that implements it sets `preloads_datasets`."""
         raise BadInput(f"{self.config.algo} cannot learn from a recorded human's dataset")

@@ -173,19 +173,19 @@ class ImitationLearner(Algorithm):
         self.fitted_rows = len(self.data)
         session.log(bc_loss=float(total) / updates, rows=float(len(rows)))
 
-    def preload(self, recording) -> None:
+    def preload(self, dataset) -> None:
         """A dataset's rows in order: human-controlled ones as interventions, the others as
         rollouts (which only Sirius trains on, with its pre-intervention window)."""
         episode_rows = 0
-        for row in range(len(recording)):
+        for row in range(len(dataset)):
             self.aggregate(
-                recording["obs"][row],
-                recording["actions"][row],
-                recording["takeover"][row],
-                recording["takeover_start"][row],
+                dataset["obs"][row],
+                dataset["actions"][row],
+                dataset["takeover"][row],
+                dataset["takeover_start"][row],
                 episode_rows,
             )
-            episode_rows = 0 if recording["episode_end"][row] else episode_rows + 1
+            episode_rows = 0 if dataset["episode_end"][row] else episode_rows + 1
 
     def aggregate(self, obs, action, takeover: bool, takeover_start: bool, episode_rows: int):
         """Adds one step of shared control: an intervention row, or a rollout row."""

@@ -212,18 +212,18 @@ class PVP(Algorithm):
                         if self.updates % cfg.log_every == 0:
                             session.log(**self._flush_stats())
 
-    def preload(self, recording) -> None:
+    def preload(self, dataset) -> None:
         """The dataset's human rows go to the human buffer, its agent rows to the agent's."""
-        takeover = recording["takeover"]
+        takeover = dataset["takeover"]
         for buffer, rows in ((self.human_buffer, takeover), (self.agent_buffer, ~takeover)):
             buffer.extend(
-                obs=recording["obs"][rows],
-                next_obs=recording["next_obs"][rows],
-                proposal=recording["proposal"][rows],
-                executed_action=recording["actions"][rows],
-                done=recording["terminations"][rows],
+                obs=dataset["obs"][rows],
+                next_obs=dataset["next_obs"][rows],
+                proposal=dataset["proposal"][rows],
+                executed_action=dataset["actions"][rows],
+                done=dataset["terminations"][rows],
                 takeover=takeover[rows],
-                takeover_start=recording["takeover_start"][rows],
+                takeover_start=dataset["takeover_start"][rows],
             )
 
     def store(self, step) -> None:

@@ -42,9 +42,9 @@ def cmd_collect(args: argparse.Namespace) -> int:
     recipe = validate(DatasetRecipe, recipe, "collect")
     root = datasets_root(args.results)
     with console.status(f"collecting {args.name} on {task.name}: {recipe.algorithm['algo']}"):
-        recording = collect(task.name, args.name, recipe, budget, root, args.force)
-    console.print(f"dataset {recording.id} written to {root / recording.id}", highlight=False)
-    _print_quality(quality(recording, task))
+        dataset = collect(task.name, args.name, recipe, budget, root, args.force)
+    console.print(f"dataset {dataset.id} written to {root / dataset.id}", highlight=False)
+    _print_quality(quality(dataset, task))
     return 0
 
 
@@ -52,20 +52,20 @@ def cmd_dataset_inspect(args: argparse.Namespace) -> int:
     from benchsuite.datasets.quality import quality
     from benchsuite.datasets.store import datasets_root, read_dataset
 
-    recording = read_dataset(args.dataset, datasets_root(args.results))
-    figures = quality(recording, TASKS.get(recording.task), args.tolerance, args.radius)
-    collection = recording.metadata["compliance"] or {}
+    dataset = read_dataset(args.dataset, datasets_root(args.results))
+    figures = quality(dataset, TASKS.get(dataset.task), args.tolerance, args.radius)
+    collection = dataset.metadata["compliance"] or {}
     if args.json:
         report = {
             "quality": figures,
             "collection": collection,
-            "metadata": {k: v for k, v in recording.metadata.items() if k != "curve"},
+            "metadata": {k: v for k, v in dataset.metadata.items() if k != "curve"},
         }
         print(json.dumps(report, indent=2))
         return 0
-    meta = recording.metadata
+    meta = dataset.metadata
     console.print(
-        f"dataset {recording.id}: {meta['description']}; content hash {meta['content_hash'][:12]}",
+        f"dataset {dataset.id}: {meta['description']}; content hash {meta['content_hash'][:12]}",
         highlight=False,
     )
     _print_quality(figures)
@@ -87,24 +87,22 @@ def cmd_dataset_replay(args: argparse.Namespace) -> int:
     from benchsuite.video import VideoFile, parse_size, replay_episodes, use_backend
 
     size = parse_size(args.video_size)
-    recording = read_dataset(args.dataset, datasets_root(args.results))
-    task = TASKS.get(recording.task)
-    horizon = recording.metadata["budget"].get("horizon")
+    dataset = read_dataset(args.dataset, datasets_root(args.results))
+    task = TASKS.get(dataset.task)
+    horizon = dataset.metadata["budget"].get("horizon")
     backend = use_backend() if args.video else None
     start = time.perf_counter()
     if args.video:
         with VideoFile(Path(args.video), size) as video:
-            played = replay_episodes(
-                video, task, recording, args.episodes, args.frame_every, horizon
-            )
+            played = replay_episodes(video, task, dataset, args.episodes, args.frame_every, horizon)
         frames = video.frames
     else:
-        played = replay_episodes(None, task, recording, args.episodes, horizon=horizon)
+        played = replay_episodes(None, task, dataset, args.episodes, horizon=horizon)
         frames = 0
     seconds = time.perf_counter() - start
     drift = max(episode.drift or 0.0 for episode in played)
     report = {
-        "dataset": recording.id,
+        "dataset": dataset.id,
         "video": args.video,
         "backend": backend,
         "frames": frames,
@@ -117,10 +115,10 @@ def cmd_dataset_replay(args: argparse.Namespace) -> int:
         return 0
     where = f"{args.video}: {frames} frames ({backend}), " if args.video else ""
     console.print(
-        f"{recording.id}: {len(played)} episodes replayed open loop, {where}"
+        f"{dataset.id}: {len(played)} episodes replayed open loop, {where}"
         f"{sum(episode.steps for episode in played)} steps in {seconds:.1f} s; largest "
         f"|replayed - recorded| observation {drift:.2g}"
-        + (" (the replay drifted from the recording)" if drift > DRIFT_TOLERANCE else ""),
+        + (" (the replay drifted from the dataset)" if drift > DRIFT_TOLERANCE else ""),
         highlight=False,
     )
     return 0

@@ -151,24 +151,24 @@ JUDGE_FIGURES = {
 }
 
 
-def _recording(args: argparse.Namespace):
+def _dataset_and_task(args: argparse.Namespace):
     from benchsuite.datasets.store import datasets_root, read_dataset
 
-    recording = read_dataset(args.dataset, datasets_root(args.results))
-    return recording, TASKS.get(recording.task)
+    dataset = read_dataset(args.dataset, datasets_root(args.results))
+    return dataset, TASKS.get(dataset.task)
 
 
 def cmd_human_judge(args: argparse.Namespace) -> int:
     from benchsuite.datasets.judge import judge
 
-    recording, task = _recording(args)
-    with console.status(f"judging {recording.id} with the intention rule of {task.name}"):
-        report = judge(recording, task, args.rule, args.threshold, args.windows, args.delay)
+    dataset, task = _dataset_and_task(args)
+    with console.status(f"judging {dataset.id} with the intention rule of {task.name}"):
+        report = judge(dataset, task, args.rule, args.threshold, args.windows, args.delay)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
     table = Table(
-        title=f"the human of {recording.id}, judged by rule {report['rule']} "
+        title=f"the human of {dataset.id}, judged by rule {report['rule']} "
         f"(threshold {fmt(report['threshold'])})"
     )
     for column in ("figure", "value", "meaning"):
@@ -200,11 +200,11 @@ def cmd_human_fit(args: argparse.Namespace) -> int:
     from benchsuite.datasets.fit import fit
     from benchsuite.datasets.fit_check import fit_holds
 
-    recording, task = _recording(args)
+    dataset, task = _dataset_and_task(args)
     fatigue = {"auto": None, "yes": True, "no": False}[args.fatigue]
-    with console.status(f"fitting a simulated human to {recording.id}"):
-        config = fit(recording, task, args.rule, args.threshold, args.windows, fatigue)
-        check = None if args.no_check else fit_holds(recording, task, config, args.seed)
+    with console.status(f"fitting a simulated human to {dataset.id}"):
+        config = fit(dataset, task, args.rule, args.threshold, args.windows, fatigue)
+        check = None if args.no_check else fit_holds(dataset, task, config, args.seed)
     fitted = config.model_dump(mode="json", exclude_defaults=True)
     if args.json:
         print(json.dumps({"config": {"model": "simulated", **fitted}, "check": check}, indent=2))

@@ -1,4 +1,4 @@
-"""Fitting a simulated human to the person in a dataset: `fit(recording, task)` turns the
+"""Fitting a simulated human to the person in a dataset: `fit(dataset, task)` turns the
 figures `judge` measures (judge.py) into a SimulatedHumanConfig, with the person's release,
 minimum takeover length and fatigue read off the recorded steps."""
 
@@ -104,7 +104,7 @@ def fit_fatigue(steps: dict, delay: int) -> tuple[FatigueConfig, float, float]:
 
 
 def fit(
-    recording: Dataset,
+    dataset: Dataset,
     task: Task,
     rule: str | None = None,
     threshold: float | None = None,
@@ -116,7 +116,7 @@ def fit(
     takeover the person ended, release from how takeovers end (`release_reading`), fatigue
     only where the judge detects a rise of epsilon-hat or kappa-hat over the run (`fatigue`
     None; True: always fitted, False: never)."""
-    steps = judged_steps(recording, task, rule, threshold)
+    steps = judged_steps(dataset, task, rule, threshold)
     figures = judge_steps(steps, None, windows)
     delay = figures["delay_read"]
     release, compliant_steps = release_reading(steps)

@@ -20,13 +20,13 @@ from benchsuite.humans.simulated import (
 from benchsuite.tasks import Task
 
 
-def replay(recording: Dataset, task: Task, config: SimulatedHumanConfig, seed: int = 0) -> dict:
+def replay(dataset: Dataset, task: Task, config: SimulatedHumanConfig, seed: int = 0) -> dict:
     """Judged step arrays (as `judged_steps` gives) of a simulated human with `config` over the
     dataset's recorded states and agent proposals, step by step: an open-loop replay (the
     states are the recorded ones, whatever this human does)."""
     human = SimulatedHuman(config, task, seed)
-    obs, proposals, t = recording["obs"], recording["proposal"], recording["t"]
-    n = len(recording)
+    obs, proposals, t = dataset["obs"], dataset["proposal"], dataset["t"]
+    n = len(dataset)
     takeover, agent_violation, violation = (np.zeros(n, dtype=bool) for _ in range(3))
     for i in range(n):
         if t[i] == 0:
@@ -39,7 +39,7 @@ def replay(recording: Dataset, task: Task, config: SimulatedHumanConfig, seed: i
         "agent_violation": agent_violation,
         "violation": violation,
         "t": np.asarray(t, dtype=int),
-        "episode_end": recording["episode_end"].astype(bool),
+        "episode_end": dataset["episode_end"].astype(bool),
         "rule": human.config.rule,
         "threshold": human.config.threshold,
     }
@@ -127,7 +127,7 @@ def compared_figures(sums: np.ndarray) -> np.ndarray:
 
 
 def fit_holds(
-    recording: Dataset,
+    dataset: Dataset,
     task: Task,
     config: SimulatedHumanConfig,
     seed: int | None = None,
@@ -144,10 +144,10 @@ def fit_holds(
     seed, never the seed a simulated human collected it with: replaying that human's config
     with its own seed would repeat its draws and agree by construction."""
     if seed is None:
-        seed = int(recording.metadata.get("seed") or 0) + 1
+        seed = int(dataset.metadata.get("seed") or 0) + 1
     config = on_task(config, task)
-    person = judged_steps(recording, task, config.rule, config.threshold)
-    fitted = replay(recording, task, config, seed)
+    person = judged_steps(dataset, task, config.rule, config.threshold)
+    fitted = replay(dataset, task, config, seed)
     counts = {
         "person": episode_counts(person, config.delay),
         "fitted": episode_counts(fitted, config.delay),
@@ -183,7 +183,7 @@ def fit_holds(
             "within": bool(low <= 0.0 <= high),
         }
     return {
-        "dataset": recording.id,
+        "dataset": dataset.id,
         "task": task.name,
         "config": config.model_dump(mode="json"),
         "seed": seed,

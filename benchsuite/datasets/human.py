@@ -46,12 +46,12 @@ class RecordedHuman(Human[RecordedHumanConfig]):
 
     def __init__(self, config: RecordedHumanConfig, task: Task, seed: int):
         self.config = config
-        self.recording = read_dataset(
+        self.dataset = read_dataset(
             dataset_id(task.name, config.dataset), expected_hash=config.content_hash
         )
         self.online = SimulatedHuman(config.online, task, seed) if config.online else None
         # Without an online human the dataset's human judges the proposals, for the record.
-        judge = SimulatedHumanConfig.model_validate(self.recording.metadata["human"])
+        judge = SimulatedHumanConfig.model_validate(self.dataset.metadata["human"])
         self._judge = self.online or SimulatedHuman(judge, task, seed)
 
     @classmethod
@@ -68,7 +68,7 @@ class RecordedHuman(Human[RecordedHumanConfig]):
         return config.model_copy(update={"content_hash": actual, "online": online})
 
     @classmethod
-    def dataset(cls, spec: dict) -> str | None:
+    def dataset_name(cls, spec: dict) -> str | None:
         return spec["dataset"]
 
     @classmethod

@@ -1,6 +1,6 @@
 """Judging the person in a dataset of human interventions, and fitting a simulated human to them.
 
-`judge(recording, task)` re-applies an intention rule C(s, a) (the dataset's human's, or a
+`judge(dataset, task)` re-applies an intention rule C(s, a) (the dataset's human's, or a
 given one) to every recorded step, from the stored observations, the agent's proposals
 (`proposal`) and the executed actions, with the task's advisor as the simulated human
 consults it. It reads nothing the collecting human computed but the `takeover` flags (who
@@ -49,22 +49,22 @@ two-sided 0.05 / 3), so that a fatigue-free person shows a drift in 1 of 20 runs
 # --- the rule's judgement of the recorded steps ----------------------------------------------
 
 
-def dataset_rule(recording: Dataset, task: Task) -> tuple[str, float | None]:
+def dataset_rule(dataset: Dataset, task: Task) -> tuple[str, float | None]:
     """The intention rule (and threshold) of the dataset's human on `task`; the task's default
     where its metadata names none (a person's dataset need not)."""
-    human = recording.metadata.get("human") or {}
+    human = dataset.metadata.get("human") or {}
     return task_rule(human.get("rule"), task), human.get("threshold")
 
 
 def judged_steps(
-    recording: Dataset, task: Task, rule: str | None = None, threshold: float | None = None
+    dataset: Dataset, task: Task, rule: str | None = None, threshold: float | None = None
 ) -> dict:
     """The arrays `judge_steps` reads: C(s, proposal) and C(s, executed action) judged again at
     every step (`rule` None: the dataset's), with `takeover`, `t` and `episode_end`, and the
     `rule` and `threshold` they were judged with. A rule that cannot judge the task's actions,
     or a threshold out of its range, is bad input."""
     if rule is None:
-        rule, recorded_threshold = dataset_rule(recording, task)
+        rule, recorded_threshold = dataset_rule(dataset, task)
         threshold = recorded_threshold if threshold is None else threshold
     if rule not in task.rules:
         raise BadInput(
@@ -75,19 +75,19 @@ def judged_steps(
     except ValueError as error:
         raise BadInput(str(error)) from None
     judging, advisor = make_rule(rule, threshold), task.make_advisor()
-    obs, proposals, executed = recording["obs"], recording["proposal"], recording["actions"]
-    agent_violation = np.zeros(len(recording), dtype=bool)
-    violation = np.zeros(len(recording), dtype=bool)
-    for i in range(len(recording)):
+    obs, proposals, executed = dataset["obs"], dataset["proposal"], dataset["actions"]
+    agent_violation = np.zeros(len(dataset), dtype=bool)
+    violation = np.zeros(len(dataset), dtype=bool)
+    for i in range(len(dataset)):
         advice = advisor(obs[i])
         agent_violation[i] = judging.violates(proposals[i], advice)
         violation[i] = judging.violates(executed[i], advice)
     return {
-        "takeover": recording["takeover"].astype(bool),
+        "takeover": dataset["takeover"].astype(bool),
         "agent_violation": agent_violation,
         "violation": violation,
-        "t": recording["t"].astype(int),
-        "episode_end": recording["episode_end"].astype(bool),
+        "t": dataset["t"].astype(int),
+        "episode_end": dataset["episode_end"].astype(bool),
         "rule": rule,
         "threshold": threshold,
     }
@@ -315,7 +315,7 @@ def _figures(record: dict, runs: dict, delays: np.ndarray, gamma: float, full: b
 
 
 def judge(
-    recording: Dataset,
+    dataset: Dataset,
     task: Task,
     rule: str | None = None,
     threshold: float | None = None,
@@ -327,10 +327,10 @@ def judge(
     person"): compliance_figures' (psi, epsilon-hat, kappa-hat, false-alarm rate, S, the
     bound), the takeover lengths and reaction delays, the same per each of `windows` equal
     stretches of steps, and a drift trend of epsilon-hat, kappa-hat and false alarms."""
-    steps = judged_steps(recording, task, rule, threshold)
+    steps = judged_steps(dataset, task, rule, threshold)
     figures = judge_steps(steps, delay, windows, gamma)
     return {
-        "dataset": recording.id,
+        "dataset": dataset.id,
         "task": task.name,
         "rule": steps["rule"],
         "threshold": steps["threshold"],

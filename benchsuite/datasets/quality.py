@@ -46,18 +46,16 @@ def goal_distances(goals: list, reference: list) -> np.ndarray:
 
 
 def quality(
-    recording: Dataset,
+    dataset: Dataset,
     task: Task,
     agreement_tolerance: float = 0.1,
     coverage_radius: float = 0.05,
     reference_goals: int = 50,
 ) -> dict:
-    human = SimulatedHuman(
-        SimulatedHumanConfig.model_validate(recording.metadata["human"]), task, 0
-    )
-    takeover = recording["takeover"]
+    human = SimulatedHuman(SimulatedHumanConfig.model_validate(dataset.metadata["human"]), task, 0)
+    takeover = dataset["takeover"]
     human_rows = np.flatnonzero(takeover)
-    obs, actions = recording["obs"], recording["actions"]
+    obs, actions = dataset["obs"], dataset["actions"]
     advice = [human.advisor(obs[row]) for row in human_rows]
     expert_actions = np.array([a.action for a in advice]).reshape(len(human_rows), actions.shape[1])
     human_actions = actions[human_rows]
@@ -65,38 +63,38 @@ def quality(
         [human.rule.violates(a, e) for a, e in zip(human_actions, advice, strict=True)], dtype=bool
     )
     gaps = np.abs(human_actions - expert_actions).max(axis=1) if len(human_rows) else np.zeros(0)
-    lengths = takeover_lengths(takeover, recording["episode_end"])
+    lengths = takeover_lengths(takeover, dataset["episode_end"])
     reference = task.eval_goals(reference_goals)
     coverage = nearest = None
     # A goal that is a point (Meta-World's positions) has a distance; a scenario's seed
     # (MetaDrive's, held out from training by design) has none: no coverage figures.
     if np.ndim(reference[0]):
-        distances = goal_distances(recording.goals, reference)
+        distances = goal_distances(dataset.goals, reference)
         coverage, nearest = float(np.mean(distances <= coverage_radius)), float(np.mean(distances))
-    ends = np.flatnonzero(recording["episode_end"])
+    ends = np.flatnonzero(dataset["episode_end"])
 
     def mean(values) -> float | None:
         return float(np.mean(values)) if len(values) else None
 
     return {
-        "dataset": recording.id,
-        "task": recording.task,
-        "steps": len(recording),
+        "dataset": dataset.id,
+        "task": dataset.task,
+        "steps": len(dataset),
         "episodes": len(ends),
         "human_steps": int(takeover.sum()),
         "human_share": float(takeover.mean()),
-        "takeovers": int(recording["takeover_start"].sum()),
+        "takeovers": int(dataset["takeover_start"].sum()),
         "takeover_length_mean": mean(lengths),
         "takeover_length_median": float(np.median(lengths)) if len(lengths) else None,
         "takeover_length_max": int(lengths.max()) if len(lengths) else None,
         "human_violation_share": mean(violations),
         "expert_agreement": mean(gaps <= agreement_tolerance),
         "expert_distance": mean(np.linalg.norm(human_actions - expert_actions, axis=1)),
-        "agent_violation_share": float(recording["agent_violation"].mean()),
-        "missed_share": float(recording["missed"].mean()),
+        "agent_violation_share": float(dataset["agent_violation"].mean()),
+        "missed_share": float(dataset["missed"].mean()),
         "goal_coverage": coverage,
         "nearest_goal_mean": nearest,
-        "episode_success": mean(recording["is_success"][ends]),
+        "episode_success": mean(dataset["is_success"][ends]),
         "agreement_tolerance": agreement_tolerance,
         "coverage_radius": coverage_radius,
         "reference_goals": reference_goals,

@@ -147,7 +147,7 @@ def write_dataset(
     staging_root.mkdir(parents=True)
     try:
         with _environment("MINARI_DATASETS_PATH", str(staging_root)):  # where Minari writes
-            dataset = minari.create_dataset_from_buffers(
+            written = minari.create_dataset_from_buffers(
                 identifier,
                 episodes,
                 env=env_spec,
@@ -162,9 +162,9 @@ def write_dataset(
                 data_format="hdf5",
                 jpeg_encoding=False,
             )
-        recording = _recording(identifier, dataset, metadata)
-        metadata = {**metadata, "content_hash": _hash_of(recording)}
-        dataset.storage.update_metadata({"benchsuite": metadata})
+        dataset = _from_minari(identifier, written, metadata)
+        metadata = {**metadata, "content_hash": _hash_of(dataset)}
+        written.storage.update_metadata({"benchsuite": metadata})
         final.parent.mkdir(parents=True, exist_ok=True)
         if final.exists():  # moved aside first: the old dataset stays whole until replaced
             os.replace(final, staging_root / "replaced")
@@ -228,15 +228,15 @@ def read_dataset(
             "with `benchsuite collect` or a suite's `datasets:` section"
         )
     try:
-        dataset = minari.MinariDataset(folder / "data")
-        metadata = dataset.storage.metadata.get("benchsuite")
+        stored = minari.MinariDataset(folder / "data")
+        metadata = stored.storage.metadata.get("benchsuite")
         check_metadata(identifier, metadata, (*METADATA_KEYS, "content_hash"))
-        recording = _recording(identifier, dataset, metadata)
+        dataset = _from_minari(identifier, stored, metadata)
     except BadInput:
         raise
     except Exception as error:
         raise BadInput(f"dataset {identifier} in {folder} is unreadable: {error}") from None
-    actual = _hash_of(recording)
+    actual = _hash_of(dataset)
     if actual != metadata["content_hash"]:
         raise BadInput(
             f"dataset {identifier} in {folder} is corrupt: its content hash is {actual[:12]}, "
@@ -247,21 +247,22 @@ def read_dataset(
             f"dataset {identifier} has content hash {actual[:12]}, not the {expected_hash[:12]} "
             "its run was planned with (or its suite pins): it was collected again since"
         )
-    return recording
+    return dataset
 
 
-def _hash_of(recording: Dataset) -> str:
-    return content_hash(recording.arrays, recording.goals, recording.metadata["human"])
+def _hash_of(dataset: Dataset) -> str:
+    return content_hash(dataset.arrays, dataset.goals, dataset.metadata["human"])
 
 
-def _recording(identifier: str, dataset, metadata: dict) -> Dataset:
+def _from_minari(identifier: str, stored, metadata: dict) -> Dataset:
     columns: dict[str, list] = {name: [] for name in ARRAY_FIELDS}
     goals = []
-    episodes = list(dataset.iterate_episodes())
+    """The Dataset of a Minari dataset `stored`, with its benchsuite `metadata`."""
+    episodes = list(stored.iterate_episodes())
     if not episodes:
         raise ValueError("it holds no episodes")
     for episode, attributes in zip(
-        episodes, dataset.storage.get_episode_metadata(range(len(episodes))), strict=True
+        episodes, stored.storage.get_episode_metadata(range(len(episodes))), strict=True
     ):
         steps = len(episode)
         columns["obs"].append(episode.observations[:-1])

@@ -6,7 +6,7 @@ built once per run as `cls(config, task, seed)`. In the loop, each step, SharedC
 `step(obs, proposal)` and executes the human's action when it takes over (`proposal` None is
 a demonstration: the human in full control); once the human's budget of steps is spent it
 only asks `violates(obs, proposal)`, for the record. `reset()` starts each episode. A human
-may also bring a recorded dataset that the algorithm takes in before learning (`recording`),
+may also bring a recorded dataset that the algorithm takes in before learning (`dataset`),
 and may only judge, never stepping in (`acts_online` False).
 """
 
@@ -39,7 +39,7 @@ class Human(ABC, Generic[ConfigT]):
     Config: ClassVar[type[BaseModel]]
     config: ConfigT
 
-    recording: Any = None
+    dataset: Any = None
     """A dataset of human interventions (benchsuite.datasets.store.Dataset) that training
     preloads into the algorithm before `learn`, or None."""
 
@@ -60,7 +60,7 @@ class Human(ABC, Generic[ConfigT]):
         return config
 
     @classmethod
-    def dataset(cls, spec: dict) -> str | None:
+    def dataset_name(cls, spec: dict) -> str | None:
         """The name of the dataset a suite's `spec` of this human reads (collected before the
         runs when missing), or None."""
         return None

@@ -46,7 +46,7 @@ class Canvas:
         return self._label(row["algorithm"], row["human"])
 
     def label_of(self, run: Run) -> str:
-        return self._label(run.summary.algorithm, run.summary.human)
+        return self._label(run.summary.algorithm_label, run.summary.human_label)
 
     def _label(self, algorithm: str, human: str | None) -> str:
         return f"{algorithm} / {human}" if self.several else algorithm

@@ -121,7 +121,7 @@ def scores_by_cell(summaries: list[RunSummary]) -> dict[tuple, dict[tuple, float
     cells: dict[tuple, dict[tuple, float]] = defaultdict(dict)
     for summary in summaries:
         if summary.status == "done":
-            key = (summary.algorithm, summary.human)
+            key = (summary.algorithm_label, summary.human_label)
             cells[key][(summary.task, summary.seed)] = summary.score
     return cells
 

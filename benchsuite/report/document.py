@@ -65,7 +65,7 @@ def screening_notes(entries: list[dict], summaries: list[RunSummary]) -> list[st
     seeds: dict[str, set[int]] = {}
     for summary in summaries:
         if summary.status == "done":
-            seeds.setdefault(summary.algorithm, set()).add(summary.seed)
+            seeds.setdefault(summary.algorithm_label, set()).add(summary.seed)
     if not entries or len({len(found) for found in seeds.values()}) < 2:
         return []
     fewest = min(seeds.values(), key=len)
@@ -98,7 +98,7 @@ def _humans(runs: list[Run]) -> list[str]:
     """Each human of the runs, named and described from its resolved config."""
     described = {}
     for run in runs:
-        human, label = run.spec.human_config if run.spec else None, run.summary.human
+        human, label = run.spec.human_config if run.spec else None, run.summary.human_label
         if not human or label is None:
             continue
         if human.get("model") == "simulated":

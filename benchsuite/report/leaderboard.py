@@ -83,7 +83,7 @@ def score_matrix(runs: list[RunSummary]) -> np.ndarray:
 
 
 def several_humans(summaries: list[RunSummary]) -> bool:
-    return len({s.human for s in summaries if s.human is not None}) > 1
+    return len({s.human_label for s in summaries if s.human_label is not None}) > 1
 
 
 def _groups(summaries: list[RunSummary]) -> dict[tuple, list[RunSummary]]:
@@ -91,7 +91,7 @@ def _groups(summaries: list[RunSummary]) -> dict[tuple, list[RunSummary]]:
     several = several_humans(summaries)
     groups: dict[tuple, list[RunSummary]] = defaultdict(list)
     for summary in summaries:
-        groups[(summary.algorithm, summary.human if several else None)].append(summary)
+        groups[(summary.algorithm_label, summary.human_label if several else None)].append(summary)
     return groups
 
 
@@ -122,7 +122,7 @@ def leaderboard(summaries: list[RunSummary]) -> list[dict]:
             )
             row.update({key: _mean(done, key) for key in MEANS})
             row["mean_return"] = _mean(done, "final_return")
-            with_human = [run for run in done if run.human is not None]
+            with_human = [run for run in done if run.human_label is not None]
             row["train_success"] = _mean(with_human, "train_success")
             row["bound_held"] = _mean(done, "bound_holds")  # the share of runs where it held
             row["bound_discounted_held"] = _mean(done, "bound_discounted_holds")

@@ -45,7 +45,7 @@ def make_report(
     the drawing of the plots (a progress display)."""
     runs, notes = choose_runs(results, suite, latest)
     rounds = read_rounds(results)
-    algorithms = sorted({run.summary.algorithm for run in runs})
+    algorithms = sorted({run.summary.algorithm_label for run in runs})
     planned = design(list(vs), suite, rounds, algorithms)
     baseline_rows = None
     if baseline:

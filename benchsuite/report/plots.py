@@ -252,12 +252,14 @@ def human_share(canvas: Canvas) -> Path | None:
 
 
 def diagnostics(canvas: Canvas) -> Path | None:
-    logged = [r for r in canvas.runs if _diagnostics(r.summary.algo)]
+    logged = [r for r in canvas.runs if _diagnostics(r.summary.algorithm_name)]
     logs = {id(run): read_csv_columns(run.path / "train.csv") for run in logged}
     logged = [run for run in logged if logs[id(run)]]
     if not logged:
         return None
-    keys = list(dict.fromkeys(k for run in logged for k in _diagnostics(run.summary.algo)))
+    keys = list(
+        dict.fromkeys(k for run in logged for k in _diagnostics(run.summary.algorithm_name))
+    )
     figure = Figure(figsize=(3.2 * len(keys), 2.8 * len(canvas.tasks)))
     grid = figure.subplots(len(canvas.tasks), len(keys), squeeze=False)
     for row, task in enumerate(canvas.tasks):
@@ -350,7 +352,7 @@ def _noise_cells(runs: list[Run]) -> dict[tuple, dict[str, list]]:
         human = run.spec.human_config if run.spec else None
         if not human or human.get("model") != "simulated":
             continue
-        key = (run.task, run.summary.algorithm, human["kappa"], human["epsilon"])
+        key = (run.task, run.summary.algorithm_label, human["kappa"], human["epsilon"])
         for figure_key in NOISE_FIGURES:
             value = getattr(run.summary, figure_key)
             if value is not None:

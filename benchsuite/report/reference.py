@@ -121,15 +121,17 @@ def compare_to_reference(reference: dict, runs: list[Run], algorithm: str | None
     steps = [int(step) for step in curves[0]["env_steps"]]
     theirs = _side(reference["name"], curves, seeds, steps)
     rows = []
-    chosen = [run for run in runs if algorithm in (None, run.summary.algorithm)]
+    chosen = [run for run in runs if algorithm in (None, run.summary.algorithm_label)]
     if not chosen:
         raise BadInput(f"reference {reference['folder']}: no runs of algorithm {algorithm!r}")
-    for label in sorted({(run.summary.algorithm, run.summary.human or "") for run in chosen}):
+    for label in sorted(
+        {(run.summary.algorithm_label, run.summary.human_label or "") for run in chosen}
+    ):
         done = sorted(
             (
                 r
                 for r in chosen
-                if (r.summary.algorithm, r.summary.human or "") == label
+                if (r.summary.algorithm_label, r.summary.human_label or "") == label
                 and r.summary.status == "done"
             ),
             key=lambda r: r.summary.seed,

@@ -40,7 +40,7 @@ class Run:
 
     @property
     def label(self) -> tuple[str, str | None]:
-        return self.summary.algorithm, self.summary.human
+        return self.summary.algorithm_label, self.summary.human_label
 
     @property
     def task(self) -> str:

@@ -113,7 +113,7 @@ def _collect(task_name: str, name: str, made: dict, root, force, on_progress) ->
 
 def needed(suite) -> list[tuple[str, str]]:
     """(task, dataset name) of every dataset the suite's recorded humans read."""
-    read = (human_class(spec).dataset(spec) for spec in suite.humans.values())
+    read = (human_class(spec).dataset_name(spec) for spec in suite.humans.values())
     names = sorted({name for name in read if name is not None})
     return [(task, name) for task in suite.tasks for name in names]
 
