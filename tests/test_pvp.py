@@ -317,6 +317,27 @@ def test_replay_buffer_overwrites_the_oldest_rows():
     assert set(sample["obs"][:, 0].tolist()) <= {2.0, 3.0, 4.0}
 
 
+def test_next_row_gives_each_row_the_next_rows_observation_as_the_sources_buffers_do():
+    """SB3's optimize_memory_usage, by hand: a row's s' is the observation of the next row of
+    its buffer; the newest row keeps its own. Steps 0-6 at s = 0.1 * step, s' = s + 0.1: agent
+    0-1, human 2-3, agent 4, human 5, agent 6 (in buffers of 3 rows: step 6 overwrites 0)."""
+    takeovers = (False, False, True, True, False, True, False)
+    config = PVPConfig(hidden=[2], buffer_size=3, next_obs="next_row")
+    algo = PVP(config, BOX_1D, BOX_1D, seed=0)
+    stored = PVP(config.model_copy(update={"next_obs": "stored"}), BOX_1D, BOX_1D, seed=0)
+    for step, takeover in enumerate(takeovers):
+        for learner in (algo, stored):
+            learner.store(_transition(step / 10, step / 10 + 0.1, 0.0, 0.0, takeover, False))
+
+    def rows(buffer) -> np.ndarray:
+        return np.stack([buffer._arrays["obs"][:, 0], buffer._arrays["next_obs"][:, 0]], axis=1)
+
+    np.testing.assert_allclose(rows(algo.human_buffer), [[0.2, 0.3], [0.3, 0.5], [0.5, 0.6]])
+    np.testing.assert_allclose(rows(algo.agent_buffer), [[0.6, 0.7], [0.1, 0.4], [0.4, 0.6]])
+    np.testing.assert_allclose(rows(stored.agent_buffer), [[0.6, 0.7], [0.1, 0.2], [0.4, 0.5]])
+    assert "next_obs" not in stored.config.model_dump()  # the default keeps every run id
+
+
 def _filled(algo: PVP, n_human: int, n_agent: int) -> PVP:
     for i in range(n_human):
         algo.store(_transition(i / n_human, 0.0, 0.5, -0.5, True, i % 10 == 0))

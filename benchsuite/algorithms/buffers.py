@@ -1,6 +1,9 @@
 """A replay buffer of the step record: both actions and the takeover flags per transition.
 
 Writes go through numpy (cheap for one row), reads through torch views of the same memory.
+With `next_row`, a row's next observation is the observation of the row written after it,
+as in SB3's `optimize_memory_usage` buffer that both PVP sources use: where the buffer's rows
+are not consecutive in time (the end of each human or agent segment), that is not the true s'.
 """
 
 import numpy as np
@@ -18,8 +21,9 @@ FIELDS = {
 
 
 class ReplayBuffer:
-    def __init__(self, capacity: int, obs_dim: int, act_dim: int):
+    def __init__(self, capacity: int, obs_dim: int, act_dim: int, next_row: bool = False):
         self.capacity = capacity
+        self.next_row = next_row
         self.size = 0
         self.pos = 0
         shapes = {"obs": (obs_dim,), "act": (act_dim,), 1: ()}
@@ -30,6 +34,8 @@ class ReplayBuffer:
         self._tensors = {name: torch.from_numpy(array) for name, array in self._arrays.items()}
 
     def add(self, **row) -> None:
+        if self.next_row and self.size:
+            self._arrays["next_obs"][self.pos - 1] = row["obs"]  # pos - 1 wraps to the last
         for name, array in self._arrays.items():
             array[self.pos] = row[name]
         self.pos = (self.pos + 1) % self.capacity

@@ -98,6 +98,12 @@ class PVPConfig(AlgorithmConfig):
         description="weight of -Q_1(s, pi(s)) in the actor's loss (0: the masked BC term alone, "
         "PVP4Real's only_bc_loss, which its scripts run as HG-DAgger and BC)",
     )
+    next_obs: Literal["stored", "next_row"] = Field(
+        "stored",
+        exclude_if=lambda value: value == "stored",  # a run that keeps it keeps its id
+        description="a row's s': its transition's own (stored), or the observation of the next "
+        "row of its buffer (next_row: SB3's optimize_memory_usage, as in both sources)",
+    )
     log_every: int = Field(100, ge=1, description="updates per row of the training log")
 
     def data_ratio(self) -> RatioConfig:
@@ -177,8 +183,9 @@ class PVP(Algorithm):
             *self.actor_target.parameters(),
             *self.critic_target.parameters(),
         ]
-        self.human_buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim)
-        self.agent_buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim)
+        next_row = config.next_obs == "next_row"
+        self.human_buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim, next_row)
+        self.agent_buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim, next_row)
         self.ratio = Ratio(config.data_ratio(), config.q_bound)
         self.weigh_loss = config.weighs_loss
         self.updates = 0  # gradient steps taken
