@@ -6,7 +6,7 @@ Algorithms drive the session; the session never calls into the algorithm except 
 
     if human is not None and human.dataset is not None:
         algorithm.preload(human.dataset)
-    session = Session(task, human, budget, seed, algorithm, on_progress, on_evaluation)
+    session = Session(task, human, budget, seed, algorithm, on_progress=..., on_evaluation=...)
     algorithm.learn(session)        # loops `while session.running: session.step(action)`
     result = session.result()
     session.close()
@@ -170,6 +170,7 @@ class Session:
         budget: Budget,
         seed: int,
         algorithm,
+        *,
         on_progress=None,
         on_evaluation=None,
         record_episodes: bool = False,
@@ -372,7 +373,14 @@ def train(
     if human is not None and human.dataset is not None:
         algorithm.preload(human.dataset)
     session = Session(
-        task, human, budget, seed, algorithm, on_progress, on_evaluation, record_episodes
+        task,
+        human,
+        budget,
+        seed,
+        algorithm,
+        on_progress=on_progress,
+        on_evaluation=on_evaluation,
+        record_episodes=record_episodes,
     )
     try:
         algorithm.learn(session)

@@ -88,15 +88,15 @@ def test_the_human_s_action_is_executed_only_in_takeover(rollout):
     expert = TASKS.get("reach-v3").make_expert()
     takeovers = 0
     for obs, info in zip(observations, infos, strict=True):
-        novice, behavior = info["proposal"], info["executed_action"]
+        proposal, executed = info["proposal"], info["executed_action"]
         if not info["takeover"]:
-            assert np.array_equal(behavior, novice)
+            assert np.array_equal(executed, proposal)
             continue
         takeovers += 1
-        assert not np.array_equal(behavior, novice)
+        assert not np.array_equal(executed, proposal)
         if not info["violation"]:
             # a fine human action is the expert's (a mistake is a random action)
-            assert np.allclose(behavior, expert(obs))
+            assert np.allclose(executed, expert(obs))
     assert takeovers == env.log.figures()["human_steps"] > 100
 
 

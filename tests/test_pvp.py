@@ -246,12 +246,12 @@ def test_a_batch_without_human_rows_has_no_proxy_and_no_q_figures():
 
 
 # --------------------------------------------------------------------------- buffers and batches
-def _transition(obs, next_obs, novice, behavior, takeover, start, terminated=False) -> Transition:
+def _transition(obs, next_obs, proposal, executed, takeover, start, terminated=False) -> Transition:
     info = {
         "takeover": takeover,
         "takeover_start": start,
-        "proposal": np.array([novice], np.float32),
-        "executed_action": np.array([behavior], np.float32),
+        "proposal": np.array([proposal], np.float32),
+        "executed_action": np.array([executed], np.float32),
     }
     return Transition(
         np.array([obs], np.float32), np.array([next_obs], np.float32), 0.0, terminated, False, info

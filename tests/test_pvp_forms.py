@@ -245,25 +245,34 @@ def test_the_three_forms_are_three_different_updates():
     assert len({round(value, 6) for value in losses.values()}) == 3
 
 
-def test_the_reference_gives_the_takeover_start_row_no_critic_term():
+def test_the_reference_masks_the_takeover_start_rows_td_but_its_proxy_term_pulls_it_in_a_batch():
+    """Alone, the reference's takeover start row adds nothing to the critic's loss; in a mixed
+    batch its TD term stays masked, but mean(I) * mean[PV] (mean over every row) pulls its
+    Q-values too: moving its proposal moves the proxy term and not the TD term."""
     algo = _built("reference")
-    batch = {key: value[:1] for key, value in _batch().items()}  # the takeover start alone
-    loss, td, proxy, _, _ = algo.critic_loss(batch, 1, weights=None)
+    alone = {key: value[:1] for key, value in _batch().items()}  # the takeover start alone
+    loss, td, proxy, _, _ = algo.critic_loss(alone, 1, weights=None)
     assert float(td) == 0.0 and float(proxy) == 0.0 and float(loss.detach()) == 0.0
     for form in ("paper", "pvp4real"):  # their env flags that row as an intervention
-        _, td, proxy, _, _ = _built(form).critic_loss(batch, 1, weights=None)
+        _, td, proxy, _, _ = _built(form).critic_loss(alone, 1, weights=None)
         assert float(td) > 0.0 and float(proxy) > 0.0
+    batch = _batch()
+    moved = {**batch, "proposal": batch["proposal"].clone()}
+    moved["proposal"][0] += 0.5
+    _, td, proxy, _, _ = algo.critic_loss(batch, N_HUMAN, weights=None)
+    _, td_moved, proxy_moved, _, _ = algo.critic_loss(moved, N_HUMAN, weights=None)
+    assert float(td_moved) == float(td) and float(proxy_moved) != float(proxy)
 
 
 # ------------------------------------------------------------- PVP-reweight at 1:1 is its form
 def _transition(rng, takeover: bool, start: bool) -> Transition:
-    novice = rng.uniform(-1, 1, ACT_DIM).astype(np.float32)
-    behavior = rng.uniform(-1, 1, ACT_DIM).astype(np.float32) if takeover else novice
+    proposal = rng.uniform(-1, 1, ACT_DIM).astype(np.float32)
+    executed = rng.uniform(-1, 1, ACT_DIM).astype(np.float32) if takeover else proposal
     info = {
         "takeover": takeover,
         "takeover_start": start,
-        "proposal": novice,
-        "executed_action": behavior,
+        "proposal": proposal,
+        "executed_action": executed,
     }
     obs = rng.uniform(-1, 1, OBS_DIM).astype(np.float32)
     next_obs = rng.uniform(-1, 1, OBS_DIM).astype(np.float32)

@@ -332,22 +332,22 @@ class PVP(Algorithm):
         """(loss, td, proxy, mean Q_1 of the human actions, mean Q_1 of the agent's proposals
         on the human rows), the last four detached; the human rows come first in the batch."""
         cfg = self.config
-        obs, behavior = batch["obs"], batch["executed_action"]
+        obs, executed = batch["obs"], batch["executed_action"]
         size = len(obs)
         with torch.no_grad():
-            noise = torch.randn(behavior.shape, generator=self.generator).to(self.device)
+            noise = torch.randn(executed.shape, generator=self.generator).to(self.device)
             noise = noise * cfg.target_noise
             noise = noise.clamp(-cfg.target_noise_clip, cfg.target_noise_clip)
             next_action = (self.actor_target(batch["next_obs"]) + noise).clamp(-1.0, 1.0)
             next_q = self.critic_target(batch["next_obs"], next_action).min(dim=0).values
             target = cfg.gamma * (1.0 - batch["done"]) * next_q
         # one critic pass over the executed actions and the proposals of every row
-        q = self.critic(torch.cat([obs, obs]), torch.cat([behavior, batch["proposal"]]))
-        q_behavior, q_novice = q[:, :size], q[:, size:]
-        td_rows = (q_behavior - target) ** 2
+        q = self.critic(torch.cat([obs, obs]), torch.cat([executed, batch["proposal"]]))
+        q_executed, q_proposal = q[:, :size], q[:, size:]
+        td_rows = (q_executed - target) ** 2
         if cfg.form == "reference":
             td_rows = td_rows * (1.0 - batch["takeover_start"])
-        pv_rows = (q_behavior - cfg.q_bound) ** 2 + (q_novice + cfg.q_bound) ** 2
+        pv_rows = (q_executed - cfg.q_bound) ** 2 + (q_proposal + cfg.q_bound) ** 2
         if weights is not None:
             td_rows, pv_rows = td_rows * weights, pv_rows * weights
         intervention = self.intervention(batch)
@@ -359,8 +359,8 @@ class PVP(Algorithm):
         else:
             proxy = (pv_rows * intervention).mean(dim=1).sum()
         loss = td + cfg.proxy_coef * proxy
-        q_human = q_behavior[0, :n_human].mean().detach() if n_human else self._nan
-        q_agent = q_novice[0, :n_human].mean().detach() if n_human else self._nan
+        q_human = q_executed[0, :n_human].mean().detach() if n_human else self._nan
+        q_agent = q_proposal[0, :n_human].mean().detach() if n_human else self._nan
         return loss, td.detach(), proxy.detach(), q_human, q_agent
 
     def actor_loss(self, batch: dict, weights: torch.Tensor | None):

@@ -91,7 +91,9 @@ def cmd_teleop(args: argparse.Namespace) -> int:
     from benchsuite.teleop.server import PageServer
 
     task = TASKS.get(args.task)
-    algorithm = validate_algorithm(parse_mapping(args.algorithm, "--algorithm"), "--algorithm")
+    algorithm_config = validate_algorithm(
+        parse_mapping(args.algorithm, "--algorithm"), "--algorithm"
+    )
     person = validate(
         RemotePersonConfig,
         {
@@ -106,7 +108,7 @@ def cmd_teleop(args: argparse.Namespace) -> int:
     results = Path(args.results)
     datasets = datasets_root(results)
     name = args.name or first_free_name(task.name, f"teleop-{person.name}", datasets)
-    check(task, algorithm, name, datasets)
+    check(task, algorithm_config, name, datasets)
     camera_size = None
     if args.camera:
         from benchsuite.video import parse_size, use_backend
@@ -138,7 +140,7 @@ def cmd_teleop(args: argparse.Namespace) -> int:
     try:
         outcome = teleop(
             task,
-            algorithm,
+            algorithm_config,
             person,
             budget,
             args.seed,

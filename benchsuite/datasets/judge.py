@@ -1,4 +1,5 @@
-"""Judging the person in a dataset of human interventions, and fitting a simulated human to them.
+"""Judging the person in a dataset of human interventions (fit.py fits a simulated human to
+them, fit_check.py checks the fit).
 
 `judge(dataset, task)` re-applies an intention rule C(s, a) (the dataset's human's, or a
 given one) to every recorded step, from the stored observations, the agent's proposals

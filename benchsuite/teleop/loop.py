@@ -125,13 +125,17 @@ class Outcome:
 
 
 def run_spec(
-    task: Task, algorithm: AlgorithmConfig, person: RemotePersonConfig, budget: Budget, seed: int
+    task: Task,
+    algorithm_config: AlgorithmConfig,
+    person: RemotePersonConfig,
+    budget: Budget,
+    seed: int,
 ) -> RunSpec:
     return RunSpec(
         suite="teleop",
         task=task.name,
-        algorithm_label=algorithm.algo,
-        algorithm_config=algorithm.model_dump(mode="json"),
+        algorithm_label=algorithm_config.algo,
+        algorithm_config=algorithm_config.model_dump(mode="json"),
         human_label=person.name,
         human_config=person.model_dump(mode="json"),
         seed=seed,
@@ -152,13 +156,13 @@ def session_budget(
     )
 
 
-def check(task: Task, algorithm: AlgorithmConfig, name: str, datasets: Path) -> None:
+def check(task: Task, algorithm_config: AlgorithmConfig, name: str, datasets: Path) -> None:
     """Bad input before anything starts: a task without the schematic view's state, an
     algorithm with no human, a dataset that exists."""
     if task.family != "metaworld":
         raise BadInput(f"teleop draws Meta-World states; {task.name} is a {task.family} task")
-    if not algorithm_class({"algo": algorithm.algo}).uses_human:
-        raise BadInput(f"algorithm {algorithm.algo} uses no human: nobody to take over")
+    if not algorithm_class({"algo": algorithm_config.algo}).uses_human:
+        raise BadInput(f"algorithm {algorithm_config.algo} uses no human: nobody to take over")
     identifier = dataset_id(task.name, name)
     if dataset_dir(identifier, datasets).exists():
         raise BadInput(f"dataset {identifier} already exists in {datasets}; choose a new -vN")
