@@ -11,6 +11,8 @@ import textwrap
 from pathlib import Path
 from types import SimpleNamespace
 
+import gymnasium as gym
+import numpy as np
 import pytest
 from metaworld.env_dict import ALL_V3_ENVIRONMENTS
 
@@ -323,3 +325,38 @@ def test_every_algorithm_declares_what_it_can_do(name):
     assert all(described[key] for key in described if key != "algo"), described
     assert cls.preloads_datasets == (cls.preload is not Algorithm.preload)
     assert cls.uses_human or not cls.preloads_datasets
+
+
+@pytest.mark.parametrize("name", HUMANS.names())
+def test_every_human_states_its_name_once_and_documents_its_settings(name):
+    cls = HUMANS.get(name)
+    assert cls.Config.model_fields["model"].default == name
+    described = {key: field.description for key, field in cls.Config.model_fields.items()}
+    assert all(described[key] for key in described if key != "model"), described
+    assert cls.Config.model_config.get("extra") == "forbid"  # a misspelt key is an error
+
+
+@pytest.mark.parametrize("name", TASKS.names())
+def test_every_task_keeps_the_env_contract(name):
+    """Its name, Box spaces, seeded resets onto its evaluation goals, and each step's
+    success flags (and cost, where it has one): tasks/base.py's contract."""
+    task = TASKS.get(name)
+    if task.unavailable():
+        pytest.skip(task.unavailable())
+    assert task.name == name and task.default_horizon > 0
+    assert task.default_rule in task.rules
+    env = task.make_env(seed=0, horizon=5)
+    try:
+        assert isinstance(env.observation_space, gym.spaces.Box)
+        assert isinstance(env.action_space, gym.spaces.Box)
+        goals = task.eval_goals(2)
+        assert len(goals) == 2
+        obs, _ = env.reset(seed=0, options={"goal": goals[1]})
+        assert obs.shape == env.observation_space.shape and np.isfinite(obs).all()
+        obs, _, _, _, info = env.step(env.action_space.sample())
+        assert obs.shape == env.observation_space.shape and np.isfinite(obs).all()
+        assert info["success"] in (0.0, 1.0, False, True)
+        assert isinstance(info["is_success"], bool)
+        assert ("cost" in info) == task.has_cost
+    finally:
+        env.close()
