@@ -59,8 +59,9 @@ COMPARED = (
 """The figures `fit_holds` compares: ratios of sums over episodes; the two drifts are the
 figure over the run's second half of steps minus the figure over its first half."""
 
+DRIFTS = ("epsilon_hat_drift", "kappa_hat_drift")
 HALVES = ("epsilon_hat_early", "kappa_hat_early", "epsilon_hat_late", "kappa_hat_late")
-RATIOS = (*COMPARED[:7], *HALVES)
+RATIOS = (*(name for name in COMPARED if name not in DRIFTS), *HALVES)
 """The ratios of `episode_counts`, in its column order: the COMPARED figures but the drifts,
 then epsilon-hat and kappa-hat over the first (early) and the second (late) half of the run."""
 
