@@ -15,7 +15,8 @@ of a few updates are recorded (shapes and strides of every mm / addmm / bmm / ba
 and backward) and run again alone: their time is the GEMM share of an update, their counted
 FLOPs over that time the machine's matmul rate on these shapes, measured in the same run. The
 limit is the env-steps/s that an update of GEMMs alone would allow with the measured env and
-human costs: 1 / (GEMM per update + env + human per step).
+human costs: 1 / (GEMM per update + env + human per step). Last, the trained PVP's update is
+timed in float32 and with `precision: bfloat16`, alternating.
 """
 
 import time
@@ -110,6 +111,22 @@ def update_gemms(algo: PVP, updates: int) -> dict:
     }
 
 
+def precision_ms(algo: PVP, updates: int = 20, rounds: int = 3) -> dict:
+    """A trained PVP's update time (ms) in float32 and with `precision: bfloat16`, the two
+    alternating in `rounds` of `updates` updates each (they go on training it)."""
+    seconds: dict[str, float] = {"float32": 0.0, "bfloat16": 0.0}
+    for _ in range(rounds):
+        for precision in seconds:
+            algo._low_precision = precision == "bfloat16"
+            start = time.perf_counter()
+            for _ in range(updates):
+                algo.update(1.0)
+            seconds[precision] += time.perf_counter() - start
+    algo._low_precision = algo.config.precision == "bfloat16"
+    per_update = {key: 1e3 * value / (rounds * updates) for key, value in seconds.items()}
+    return {f"update_{key}_ms": value for key, value in per_update.items()}
+
+
 def pvp_window(task: Task, warmup: int, steps: int, seed: int) -> dict:
     """PVP's measured steps: env-steps/s, the human's share of them, the cost per step of each
     part (ms), and the GEMM split of an update."""
@@ -143,6 +160,7 @@ def pvp_window(task: Task, warmup: int, steps: int, seed: int) -> dict:
         "human_ms": 1e3 * parts["human"] / steps,
         "other_ms": 1e3 * (seconds - sum(parts.values())) / steps,
         **update_gemms(algo, 2 * algo.config.policy_delay),
+        **precision_ms(algo),
     }
     window["update_other_ms"] = window["update_ms"] - window["gemm_ms"]
     updates_per_step = updates / steps
@@ -182,6 +200,8 @@ BREAKDOWN = (
     "human_ms",
     "other_ms",
     "limit_steps_per_s",
+    "update_float32_ms",
+    "update_bfloat16_ms",
 )
 """PVP's breakdown in results/perf.json: means over the rounds."""
 
@@ -252,4 +272,5 @@ def compare(
         "pvp_human_share": float(np.mean([w["human_share"] for w in windows])),
         **breakdown,
         "fraction_of_limit": float(np.mean(pvp)) / breakdown["limit_steps_per_s"],
+        "bfloat16_speedup": breakdown["update_float32_ms"] / breakdown["update_bfloat16_ms"],
     }

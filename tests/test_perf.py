@@ -57,6 +57,10 @@ def test_perf_prints_the_breakdown_and_writes_the_limit(tmp_path):
     assert perf["gemm_ms"] + perf["update_other_ms"] == pytest.approx(perf["update_ms"])
     assert 0 < perf["gemm_ms"] < perf["update_ms"]
     assert perf["limit_steps_per_s"] > perf["pvp_steps_per_s"]
+    assert perf["bfloat16_speedup"] == pytest.approx(
+        perf["update_float32_ms"] / perf["update_bfloat16_ms"]
+    )
+    assert "with precision: bfloat16" in done.stdout
     assert len(perf["ratio_rounds"]) == 2 and perf["ratio_min"] <= perf["ratio_max"]
     assert ("warning: the rounds' ratios" in done.stderr) == perf["rounds_disagree"]
     assert perf["fraction_of_limit"] == pytest.approx(

@@ -352,6 +352,38 @@ def _pvp(config_cls=PVPConfig, **kwargs) -> PVP:
     return cls(config, BOX_1D, BOX_1D, seed=0)
 
 
+def test_a_bfloat16_update_is_the_float32_one_to_bfloat16_precision():
+    """From the same weights and batch, `precision: bfloat16` gives the float32 update's
+    critic loss to 1 in 1,000, and weights no further apart than two Adam steps of opposite
+    sign on each of its two updates (4 learning rates); they stay float32. The default keeps
+    every run id."""
+    rng = np.random.default_rng(0)
+    box = gym.spaces.Box(-1.0, 1.0, (8,), np.float32)
+    learners = {
+        precision: PVP(PVPConfig(hidden=[64, 64], batch_size=64, precision=precision), box, box, 0)
+        for precision in ("float32", "bfloat16")
+    }
+    for _ in range(200):
+        obs, proposal, executed = rng.uniform(-1, 1, (3, 8)).astype(np.float32)
+        takeover = bool(rng.random() < 0.4)
+        info = {"takeover": takeover, "takeover_start": takeover, "proposal": proposal}
+        info["executed_action"] = executed if takeover else proposal
+        for algo in learners.values():
+            algo.store(Transition(obs, obs[::-1].copy(), 0.0, False, False, info))
+    losses = {}
+    for precision, algo in learners.items():
+        algo.update(0.5), algo.update(0.5)  # the second moves the actor (policy delay 2)
+        batch = algo.sample(*algo.batch_split(1.0))
+        with algo._products():
+            losses[precision] = float(algo.critic_loss(batch, 32, None)[0].detach())
+    assert losses["bfloat16"] == pytest.approx(losses["float32"], rel=1e-3)
+    for name, value in learners["float32"].actor.state_dict().items():
+        low = learners["bfloat16"].actor.state_dict()[name]
+        assert low.dtype == torch.float32
+        assert torch.allclose(low, value, rtol=0.0, atol=4.01e-4), name
+    assert "precision" not in learners["float32"].config.model_dump()
+
+
 @pytest.mark.parametrize(
     ("ratio", "split"),
     [(1.0, (64, 64)), (2.0, (85, 43)), (4.0, (102, 26)), (1000.0, (127, 1))],

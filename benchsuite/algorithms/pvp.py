@@ -104,6 +104,12 @@ class PVPConfig(AlgorithmConfig):
         description="a row's s': its transition's own (stored), or the observation of the next "
         "row of its buffer (next_row: SB3's optimize_memory_usage, as in both sources)",
     )
+    precision: Literal["float32", "bfloat16"] = Field(
+        "float32",
+        exclude_if=lambda value: value == "float32",  # a run that keeps it keeps its id
+        description="the update's matrix products: float32, or bfloat16 (autocast; the weights, "
+        "the optimiser and the losses stay float32)",
+    )
     log_every: int = Field(100, ge=1, description="updates per row of the training log")
 
     def data_ratio(self) -> RatioConfig:
@@ -191,6 +197,7 @@ class PVP(Algorithm):
         self.updates = 0  # gradient steps taken
         self.attempts = 0  # update calls, skipped ones included: the policy delay counts these
         self.ratio_now = self.ratio.value(0.0)
+        self._low_precision = config.precision == "bfloat16"
         self._nan = torch.tensor(float("nan"), device=device)
         self._stats = torch.full((config.log_every, len(LOG_FIELDS)), float("nan"), device=device)
 
@@ -297,14 +304,16 @@ class PVP(Algorithm):
             return False
         batch = self.sample(n_human, n_agent)
         weights = self.sample_weights(n_human, n_agent, ratio)
-        critic_loss, td, proxy, q_human, q_agent = self.critic_loss(batch, n_human, weights)
+        with self._products():
+            critic_loss, td, proxy, q_human, q_agent = self.critic_loss(batch, n_human, weights)
         self.critic_optimizer.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_optimizer.step()
         self.updates += 1
         bc = self._nan
         if self.attempts % cfg.policy_delay == 0:
-            actor_loss, bc_term = self.actor_loss(batch, weights)
+            with self._products():
+                actor_loss, bc_term = self.actor_loss(batch, weights)
             if bc_term is not None:
                 bc = bc_term.detach()
             self.actor_optimizer.zero_grad(set_to_none=True)
@@ -322,6 +331,11 @@ class PVP(Algorithm):
         self._stats[row] = torch.stack([figures[0], q_human, q_agent, td, proxy, bc, figures[1]])
         return True
 
+    def _products(self) -> torch.autocast:
+        """The context of the losses' forward passes: bfloat16 matrix products with
+        `precision: bfloat16` (the network outputs are cast back to float32)."""
+        return torch.autocast(self.device.type, torch.bfloat16, enabled=self._low_precision)
+
     def intervention(self, batch: dict) -> torch.Tensor:
         """The form's I per row: the PVP code's env clears it on a takeover's first step."""
         if self.config.form == "reference":
@@ -338,11 +352,11 @@ class PVP(Algorithm):
             noise = torch.randn(executed.shape, generator=self.generator).to(self.device)
             noise = noise * cfg.target_noise
             noise = noise.clamp(-cfg.target_noise_clip, cfg.target_noise_clip)
-            next_action = (self.actor_target(batch["next_obs"]) + noise).clamp(-1.0, 1.0)
-            next_q = self.critic_target(batch["next_obs"], next_action).min(dim=0).values
+            next_action = (self.actor_target(batch["next_obs"]).float() + noise).clamp(-1.0, 1.0)
+            next_q = self.critic_target(batch["next_obs"], next_action).float().min(dim=0).values
             target = cfg.gamma * (1.0 - batch["done"]) * next_q
         # one critic pass over the executed actions and the proposals of every row
-        q = self.critic(torch.cat([obs, obs]), torch.cat([executed, batch["proposal"]]))
+        q = self.critic(torch.cat([obs, obs]), torch.cat([executed, batch["proposal"]])).float()
         q_executed, q_proposal = q[:, :size], q[:, size:]
         td_rows = (q_executed - target) ** 2
         if cfg.form == "reference":
@@ -366,9 +380,10 @@ class PVP(Algorithm):
     def actor_loss(self, batch: dict, weights: torch.Tensor | None):
         """(loss, the masked BC term or None when bc_coef is 0)."""
         cfg = self.config
-        pre_tanh = self.actor[:-1](batch["obs"])
+        pre_tanh = self.actor[:-1](batch["obs"]).float()
         actions = torch.tanh(pre_tanh)
-        loss = -cfg.q_coef * self.critic.q1(batch["obs"], actions).mean() if cfg.q_coef else 0.0
+        q1 = self.critic.q1(batch["obs"], actions).float() if cfg.q_coef else None
+        loss = -cfg.q_coef * q1.mean() if q1 is not None else 0.0
         if cfg.action_reg:
             loss = loss + cfg.action_reg * (pre_tanh**2).mean()
         if not cfg.bc_coef:

@@ -389,6 +389,11 @@ def cmd_perf(args: argparse.Namespace) -> int:
         f"limit (GEMM + env + human): {result['limit_steps_per_s']:.0f} env-steps/s; pvp at "
         f"[bold]{result['fraction_of_limit']:.2f}[/] of it"
     )
+    console.print(
+        f"an update in float32 {result['update_float32_ms']:.2f} ms, with precision: bfloat16 "
+        f"{result['update_bfloat16_ms']:.2f} ms ([bold]{result['bfloat16_speedup']:.2f}x[/])",
+        highlight=False,
+    )
     write_json(Path(args.out), result)
     console.print(f"written to {args.out}")
     return 0
