@@ -302,3 +302,10 @@ def test_a_labelled_reference_stands_beside_that_algorithm_only(tmp_path):
     missing = run_cli("report", str(results), "--no-plots", "--out", str(tmp_path / "x"),
                       "--reference", f"bc={theirs}")  # fmt: skip
     assert missing.returncode == 2 and "no runs of algorithm 'bc'" in missing.stderr
+    pattern = make_report(
+        results, out=tmp_path / "all", plots=False, references=[("pvp*", theirs)]
+    ).report["references"]
+    assert [row["name"] for row in pattern[0]["rows"]] == [
+        "pvp / imperfect",
+        "pvp_2to1 / imperfect",
+    ]

@@ -95,8 +95,8 @@ def add_report(commands) -> None:
         metavar="[ALGO=]DIR",
         action="append",
         help="another code's runs of the experiment (README.md and seedN.csv curves): its "
-        "curve and final success beside ALGO's (default: every algorithm's), with an "
-        "unpaired exact test (repeatable)",
+        "curve and final success beside ALGO's (a pattern such as 'pvp4real*' matches several; "
+        "default: every algorithm's), with an unpaired exact test (repeatable)",
     )
     report.add_argument(
         "--out",

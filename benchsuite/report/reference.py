@@ -1,6 +1,7 @@
 """Another code's runs of the same experiment beside a results folder's (`report --reference
 [LABEL=]DIR`, repeatable): the literature's own curves, reproduced or not. With LABEL the
-reference stands beside that algorithm's runs only; without, beside every algorithm's.
+reference stands beside that algorithm's runs only (a shell-style pattern, such as
+`pvp4real*`, beside every label it matches); without, beside every algorithm's.
 
 A reference folder holds `README.md` (its provenance; the first `# ` heading names it) and one
 curve file per seed, `seedN.csv`, with the columns of curve.csv that it has: at least
@@ -15,6 +16,7 @@ seeds), two-sided.
 import csv
 import math
 import re
+from fnmatch import fnmatchcase
 from pathlib import Path
 
 import numpy as np
@@ -113,15 +115,20 @@ def _side(name: str, curves: list[dict[str, np.ndarray]], seeds: list[int], step
 
 
 def compare_to_reference(reference: dict, runs: list[Run], algorithm: str | None = None) -> dict:
-    """The reference's row and one per label of the finished runs (of `algorithm` only, when
-    given), each with the exact unpaired p of its final success against the reference's, and
-    whether its mean lies in the reference's interval."""
+    """The reference's row and one per label of the finished runs (of the labels that the
+    pattern `algorithm` matches, when given), each with the exact unpaired p of its final
+    success against the reference's, and whether its mean lies in the reference's
+    interval."""
     seeds = sorted(reference["curves"])
     curves = [reference["curves"][seed] for seed in seeds]
     steps = [int(step) for step in curves[0]["env_steps"]]
     theirs = _side(reference["name"], curves, seeds, steps)
     rows = []
-    chosen = [run for run in runs if algorithm in (None, run.summary.algorithm_label)]
+    chosen = [
+        run
+        for run in runs
+        if algorithm is None or fnmatchcase(run.summary.algorithm_label, algorithm)
+    ]
     if not chosen:
         raise BadInput(f"reference {reference['folder']}: no runs of algorithm {algorithm!r}")
     for label in sorted(
