@@ -11,6 +11,12 @@ class Budget(BaseModel):
     env_steps: int = Field(gt=0, description="environment steps of training per run")
     eval_every: int = Field(gt=0, description="env steps between evaluation points")
     eval_episodes: int = Field(10, gt=0, description="fixed evaluation goals, agent alone")
+    final_eval_episodes: int | None = Field(
+        None,
+        gt=0,
+        description="fixed goals of the final evaluation, the one the verdicts read; null: "
+        "eval_episodes",
+    )
     human_steps: int | None = Field(None, gt=0, description="cap on human-controlled steps")
     horizon: int | None = Field(None, gt=0, description="episode length; null: the task's")
     end_on_success: bool | None = Field(
@@ -28,6 +34,13 @@ class Budget(BaseModel):
         """Whether the policy is evaluated before the step that starts at `env_steps` (and
         once more at the end of the run)."""
         return env_steps % self.eval_every == 0
+
+    def episodes_at(self, env_steps: int) -> int:
+        """The evaluation goals played at `env_steps`: the final evaluation's at the end of
+        the budget, eval_episodes before it."""
+        if env_steps >= self.env_steps and self.final_eval_episodes is not None:
+            return self.final_eval_episodes
+        return self.eval_episodes
 
     def evaluation_points(self) -> int:
         """How many points a finished run's curve has: every `eval_every` steps from 0, and
@@ -54,5 +67,5 @@ class Budget(BaseModel):
         }
 
 
-ADDED_LATER = {"eval_until_success": False}
+ADDED_LATER = {"eval_until_success": False, "final_eval_episodes": None}
 """Budget keys added after the committed baselines, with their defaults."""

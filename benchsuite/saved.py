@@ -87,15 +87,15 @@ def evaluate_saved(
     goals: Goals = "fixed",
 ) -> tuple[list[Episode], float]:
     """(episodes, the seconds they took to play): the saved policy on the run's first
-    `episodes` fixed goals (default: the run's eval_episodes), or with goals="train" on the
-    first goals of a training env seeded like the run's; each episode to the horizon or, with
-    `until_success` (default: the run's eval_until_success), to its first success. One torch
-    thread, as a run's."""
+    `episodes` fixed goals (default: as many as the run's final evaluation), or with
+    goals="train" on the first goals of a training env seeded like the run's; each episode to
+    the horizon or, with `until_success` (default: the run's eval_until_success), to its first
+    success. One torch thread, as a run's."""
     torch.set_num_threads(1)
     algorithm, task, spec = load_policy(run_dir)
     budget = spec.budget
     until_success = plays_until_success(budget, until_success)
-    count = episodes or budget.eval_episodes
+    count = episodes or budget.episodes_at(budget.env_steps)
     horizon = budget.horizon
     env = evaluation_env(task, horizon) if goals == "fixed" else task.make_env(spec.seed, horizon)
     with contextlib.closing(env):

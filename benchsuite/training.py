@@ -293,7 +293,7 @@ class Session:
             results = evaluate(
                 self.algorithm.act,
                 self.task,
-                self.budget.eval_episodes,
+                self.budget.episodes_at(self.env_steps),
                 self.budget.horizon,
                 self.budget.eval_until_success,
                 self._eval_env,

@@ -215,6 +215,26 @@ def test_an_evaluation_until_success_has_the_same_success_and_stops_at_it():
     assert [e.length for e in random_agent] == [50, 50]  # no success: the full horizon
 
 
+def test_the_final_evaluation_plays_its_own_number_of_goals(monkeypatch):
+    """final_eval_episodes: the curve's points play eval_episodes goals, the final point its
+    own count; the default leaves it out of the recorded budget (run ids unchanged)."""
+    from benchsuite import training
+
+    played = []
+
+    def counting(policy, task, episodes, *args, **kwargs):
+        played.append(episodes)
+        return evaluate(policy, task, episodes, *args, **kwargs)
+
+    evaluate = training.evaluate
+    monkeypatch.setattr(training, "evaluate", counting)
+    budget = Budget(env_steps=40, eval_every=20, eval_episodes=1, final_eval_episodes=3, horizon=10)
+    _, result = train(TASKS.get("reach-v3"), {"algo": "expert"}, {}, budget, 0)
+    assert played == [1, 1, 3] and [p.env_steps for p in result.curve] == [0, 20, 40]
+    assert "final_eval_episodes" not in Budget(env_steps=40, eval_every=20).recorded()
+    assert budget.recorded()["final_eval_episodes"] == 3
+
+
 def test_one_evaluation_env_reused_gives_what_fresh_envs_give():
     """A run keeps one evaluation env for all its evaluations; each evaluation starts it with
     a seeded reset, so a reused env plays what a fresh one plays, bit for bit, and what an

@@ -217,7 +217,9 @@ def cmd_train(args: argparse.Namespace) -> int:
         return 0
     table = Table(
         title=f"{algorithm['algo']} on {task.name}, seed {args.seed}: evaluation curve "
-        f"({budget.eval_episodes} fixed goals, agent alone)"
+        f"({budget.eval_episodes} fixed goals, agent alone"
+        + (f"; the final {budget.final_eval_episodes}" if budget.final_eval_episodes else "")
+        + ")"
     )
     rows = [point.row() for point in result.curve]
     columns = [key for key in rows[0] if key != "train_s"]
@@ -437,7 +439,9 @@ def add_evaluate(commands) -> None:
     )
     evaluation.add_argument("run", help="a run folder, e.g. results/bench/RUN_ID")
     evaluation.add_argument(
-        "--episodes", type=positive_int, help="goals to play (default: the run's eval_episodes)"
+        "--episodes",
+        type=positive_int,
+        help="goals to play (default: those of the run's final evaluation)",
     )
     evaluation.add_argument(
         "--until-success",
