@@ -117,12 +117,12 @@ def precision_ms(algo: PVP, updates: int = 20, rounds: int = 3) -> dict:
     seconds: dict[str, float] = {"float32": 0.0, "bfloat16": 0.0}
     for _ in range(rounds):
         for precision in seconds:
-            algo._low_precision = precision == "bfloat16"
+            algo.low_precision = precision == "bfloat16"
             start = time.perf_counter()
             for _ in range(updates):
                 algo.update(1.0)
             seconds[precision] += time.perf_counter() - start
-    algo._low_precision = algo.config.precision == "bfloat16"
+    algo.low_precision = algo.config.precision == "bfloat16"
     per_update = {key: 1e3 * value / (rounds * updates) for key, value in seconds.items()}
     return {f"update_{key}_ms": value for key, value in per_update.items()}
 

@@ -197,7 +197,7 @@ class PVP(Algorithm):
         self.updates = 0  # gradient steps taken
         self.attempts = 0  # update calls, skipped ones included: the policy delay counts these
         self.ratio_now = self.ratio.value(0.0)
-        self._low_precision = config.precision == "bfloat16"
+        self.low_precision = config.precision == "bfloat16"  # the update's products (perf flips it)
         self._nan = torch.tensor(float("nan"), device=device)
         self._stats = torch.full((config.log_every, len(LOG_FIELDS)), float("nan"), device=device)
 
@@ -334,7 +334,7 @@ class PVP(Algorithm):
     def _products(self) -> torch.autocast:
         """The context of the losses' forward passes: bfloat16 matrix products with
         `precision: bfloat16` (the network outputs are cast back to float32)."""
-        return torch.autocast(self.device.type, torch.bfloat16, enabled=self._low_precision)
+        return torch.autocast(self.device.type, torch.bfloat16, enabled=self.low_precision)
 
     def intervention(self, batch: dict) -> torch.Tensor:
         """The form's I per row: the PVP code's env clears it on a takeover's first step."""
