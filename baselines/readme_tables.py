@@ -27,6 +27,10 @@ REPORTS = {
         *("--reference", "bc=baselines/external/pvp4real-bc"),
     ],
     "baselines/metadrive-pvp4real-one-difference": [],
+    "baselines/metadrive-pvp4real-authors-driver": [
+        *("--reference", "pvp4real*=baselines/external/pvp4real"),
+        *("--reference", "hg_dagger=baselines/external/pvp4real-hg-dagger"),
+    ],
     "baselines/pvp-forms": ["--vs", "pvp4real_bc20"],
     "baselines/default-pvp": [],
     "baselines/imitation-refits": [],
