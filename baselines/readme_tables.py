@@ -30,6 +30,7 @@ REPORTS = {
     "baselines/metadrive-pvp4real-authors-driver": [
         *("--reference", "pvp4real*=baselines/external/pvp4real"),
         *("--reference", "hg_dagger=baselines/external/pvp4real-hg-dagger"),
+        *("--reference", "bc=baselines/external/pvp4real-bc"),
     ],
     "baselines/pvp-forms": ["--vs", "pvp4real_bc20"],
     "baselines/default-pvp": [],
