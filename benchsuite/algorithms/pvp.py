@@ -42,6 +42,7 @@ network and the target update one fused op; `make perf` measures the result agai
 SB3 TD3.
 """
 
+import contextlib
 from typing import Literal
 
 import numpy as np
@@ -331,10 +332,13 @@ class PVP(Algorithm):
         self._stats[row] = torch.stack([figures[0], q_human, q_agent, td, proxy, bc, figures[1]])
         return True
 
-    def _products(self) -> torch.autocast:
+    def _products(self) -> contextlib.AbstractContextManager:
         """The context of the losses' forward passes: bfloat16 matrix products with
-        `precision: bfloat16` (the network outputs are cast back to float32)."""
-        return torch.autocast(self.device.type, torch.bfloat16, enabled=self.low_precision)
+        `precision: bfloat16` (the network outputs are cast back to float32); in float32,
+        nothing to enter on the training loop's path."""
+        if not self.low_precision:
+            return contextlib.nullcontext()
+        return torch.autocast(self.device.type, torch.bfloat16)
 
     def intervention(self, batch: dict) -> torch.Tensor:
         """The form's I per row: the PVP code's env clears it on a takeover's first step."""
