@@ -15,10 +15,17 @@ of a few updates are recorded (shapes and strides of every mm / addmm / bmm / ba
 and backward) and run again alone: their time is the GEMM share of an update, their counted
 FLOPs over that time the machine's matmul rate on these shapes, measured in the same run. The
 limit is the env-steps/s that an update of GEMMs alone would allow with the measured env and
-human costs: 1 / (GEMM per update + env + human per step). Last, the trained PVP's update is
+human costs: 1 / (GEMM per update + env + human per step). Then the trained PVP's update is
 timed in float32 and with `precision: bfloat16`, alternating.
+
+Last, what seeds trained in lockstep (one process, their networks stacked) could buy at most:
+an update of the same networks at batch 2 costs what does not grow with the batch (dispatch,
+Adam and the Polyak step over every weight). Were that floor paid once for ten seeds, and
+nothing else gained, a step would cost `step - 0.9 floor`: `lockstep_ceiling` is the ratio.
+It overstates the gain, as stacking leaves the elementwise work over the weights as it is.
 """
 
+import copy
 import time
 
 import numpy as np
@@ -127,6 +134,23 @@ def precision_ms(algo: PVP, updates: int = 20, rounds: int = 3) -> dict:
     return {f"update_{key}_ms": value for key, value in per_update.items()}
 
 
+def floor_ms(algo: PVP, updates: int = 100) -> float:
+    """A trained PVP's update at batch 2 (ms): its networks, buffers and optimisers shared
+    (the updates go on training it), its cost all but what grows with the batch."""
+    small = copy.copy(algo)
+    small.config = algo.config.model_copy(update={"batch_size": 2})
+    for _ in range(10):
+        small.update(1.0)
+    start = time.perf_counter()
+    for _ in range(updates):
+        small.update(1.0)
+    return 1e3 * (time.perf_counter() - start) / updates
+
+
+LOCKSTEP_SEEDS = 10
+"""Seeds that would share an update's fixed cost in `lockstep_ceiling`."""
+
+
 def pvp_window(task: Task, warmup: int, steps: int, seed: int) -> dict:
     """PVP's measured steps: env-steps/s, the human's share of them, the cost per step of each
     part (ms), and the GEMM split of an update."""
@@ -161,12 +185,16 @@ def pvp_window(task: Task, warmup: int, steps: int, seed: int) -> dict:
         "other_ms": 1e3 * (seconds - sum(parts.values())) / steps,
         **update_gemms(algo, 2 * algo.config.policy_delay),
         **precision_ms(algo),
+        "update_floor_ms": floor_ms(algo),
     }
     window["update_other_ms"] = window["update_ms"] - window["gemm_ms"]
     updates_per_step = updates / steps
     window["limit_steps_per_s"] = 1e3 / (
         updates_per_step * window["gemm_ms"] + window["env_ms"] + window["human_ms"]
     )
+    step_ms = 1e3 / window["steps_per_s"]
+    shared = (1 - 1 / LOCKSTEP_SEEDS) * updates_per_step * window["update_floor_ms"]
+    window["lockstep_ceiling"] = step_ms / (step_ms - shared)
     return window
 
 
@@ -202,6 +230,8 @@ BREAKDOWN = (
     "limit_steps_per_s",
     "update_float32_ms",
     "update_bfloat16_ms",
+    "update_floor_ms",
+    "lockstep_ceiling",
 )
 """PVP's breakdown in results/perf.json: means over the rounds."""
 

@@ -9,9 +9,11 @@
 `eval_until_success`, in a new evaluation env, so its success is the run's final success;
 with goals="train" it plays the first goals the run's training env drew instead (the same
 generator, seeded by the run's seed): the goals it learned on, against the held-out ones.
+`evaluation_record` is what `benchsuite evaluate --json` prints of it.
 """
 
 import contextlib
+import dataclasses
 import time
 from pathlib import Path
 from typing import Literal
@@ -24,8 +26,15 @@ from benchsuite.algorithms import make_algorithm
 from benchsuite.algorithms.base import CPU, Algorithm
 from benchsuite.budget import Budget
 from benchsuite.errors import BadInput
-from benchsuite.evaluation import Episode, evaluate, evaluation_env, run_episode
-from benchsuite.records import RunSpec
+from benchsuite.evaluation import (
+    Episode,
+    evaluate,
+    evaluation_env,
+    mean_return,
+    run_episode,
+    success_rate,
+)
+from benchsuite.records import RunSpec, read_summary
 from benchsuite.registry import TASKS
 from benchsuite.tasks import Task
 
@@ -105,3 +114,21 @@ def evaluate_saved(
         else:  # each reset draws the training generator's next goal
             played = [run_episode(env, algorithm.act, None, until_success) for _ in range(count)]
         return played, time.perf_counter() - start
+
+
+def evaluation_record(run_dir: Path, episodes: list[Episode], seconds: float, goals: Goals) -> dict:
+    """What `benchsuite evaluate --json` prints (and RUN/evaluate-N.json holds): the saved
+    policy's success, return and steps on the goals played, each episode's, and the run's own
+    final success beside them."""
+    recorded = read_summary(run_dir)
+    return {
+        "run": str(run_dir),
+        "episodes": len(episodes),
+        "success": success_rate(episodes),
+        "return": mean_return(episodes),
+        "steps": sum(episode.length for episode in episodes),
+        "seconds": seconds,
+        "goals": goals,
+        "run_final_success": recorded.final_success if recorded else None,
+        "per_episode": [dataclasses.asdict(episode) for episode in episodes],
+    }

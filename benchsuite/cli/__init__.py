@@ -47,6 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
         runs.add_run,
         reports.add_report,
         reports.add_seeds,
+        reports.add_evaluation_size,
         runs.add_validate,
         runs.add_evaluate,
         runs.add_train,

@@ -1,6 +1,7 @@
 """`report`: a results folder's leaderboard, comparisons and plots (made by
 benchsuite.report.make), printed as a table, markdown, CSV or JSON; `seeds`: the seeds a
-suite's verdicts need, planned from a pilot's runs."""
+suite's verdicts need, planned from a pilot's runs; `evaluation-size`: how many final evaluation
+episodes buy a verdict the most precision per CPU second, from a folder's saved policies."""
 
 import argparse
 import json
@@ -8,6 +9,9 @@ from pathlib import Path
 
 from benchsuite.cli.flags import (
     command,
+    json_flag,
+    positive_float,
+    positive_int,
     set_flag,
 )
 from benchsuite.cli.render import console
@@ -153,3 +157,78 @@ def add_seeds(commands) -> None:
     set_flag(seeds)
     seeds.add_argument("--json", action="store_true", help="print the plan as JSON")
     seeds.set_defaults(handler=cmd_seeds)
+
+
+def cmd_evaluation_size(args: argparse.Namespace) -> int:
+    from benchsuite.report.evaluation_size import evaluation_size
+    from benchsuite.report.render import evaluation_size_table
+
+    pairs = [_pair(value) for value in args.pair or []]
+    with console.status("playing the saved policies") as status:
+        rows = evaluation_size(
+            Path(args.results),
+            pairs,
+            args.episodes,
+            args.delta,
+            args.level,
+            args.power,
+            on_play=lambda run: status.update(f"playing {run.path.name}"),
+        )
+    if not rows:
+        raise BadInput(f"{args.results}: no pair of labels has two seeds on a task to split")
+    if args.json:
+        print(json.dumps(rows, indent=2, allow_nan=False))
+        return 0
+    console.print(evaluation_size_table(rows))
+    console.print(
+        f"sd: the standard deviation of a paired difference in success, per goal played, "
+        f"between seeds, between goals and of their interaction; spread: over seeds, with the "
+        f"final evaluation's episodes today and at the best number; seeds: per cell for "
+        f"{100 * args.power:.0f}% power at level {args.level:g} against {args.delta:g}; cpu: a "
+        "verdict's CPU time at the best number over today's; curve: the curve's other evaluations' "
+        "share of a run's time; replayed: runs whose first goals "
+        "give their final success again",
+        highlight=False,
+    )
+    return 0
+
+
+def _pair(value: str) -> tuple[str, str]:
+    first, _, second = value.partition(":")
+    if not (first and second):
+        raise BadInput(f"--pair {value}: give two algorithm labels as A:B, e.g. pvp:hg_dagger")
+    return first, second
+
+
+def add_evaluation_size(commands) -> None:
+    """`benchsuite evaluation-size RESULTS`."""
+    sizing = command(
+        commands,
+        "evaluation-size",
+        "how a comparison's variance splits between seeds and evaluation goals, and the final "
+        "evaluation's episodes that buy a verdict the most precision per CPU second",
+    )
+    sizing.add_argument("results", help="a results folder with saved policies, e.g. results/bench")
+    sizing.add_argument(
+        "--pair",
+        action="append",
+        metavar="A:B",
+        help="two algorithm labels to compare (repeatable; default: every pair)",
+    )
+    sizing.add_argument(
+        "--episodes",
+        type=positive_int,
+        default=50,
+        help="goals each saved policy plays (kept as RUN/evaluate-N.json)",
+    )
+    sizing.add_argument(
+        "--delta", type=positive_float, default=0.1, help="the difference a verdict must detect"
+    )
+    sizing.add_argument(
+        "--level", type=positive_float, default=0.05, help="the verdict's two-sided level"
+    )
+    sizing.add_argument(
+        "--power", type=positive_float, default=0.8, help="the verdict's planned power"
+    )
+    json_flag(sizing)
+    sizing.set_defaults(handler=cmd_evaluation_size)

@@ -245,26 +245,13 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from benchsuite.evaluation import mean_return, success_rate
-    from benchsuite.records import read_summary
-    from benchsuite.saved import evaluate_saved
+    from benchsuite.saved import evaluate_saved, evaluation_record
 
     run_dir = Path(args.run)
     if args.video:
         return _evaluate_video(args, run_dir)
     episodes, seconds = evaluate_saved(run_dir, args.episodes, args.until_success, args.goals)
-    recorded = read_summary(run_dir)
-    report = {
-        "run": str(run_dir),
-        "episodes": len(episodes),
-        "success": success_rate(episodes),
-        "return": mean_return(episodes),
-        "steps": sum(episode.length for episode in episodes),
-        "seconds": seconds,
-        "goals": args.goals,
-        "run_final_success": recorded.final_success if recorded else None,
-        "per_episode": [dataclasses.asdict(episode) for episode in episodes],
-    }
+    report = evaluation_record(run_dir, episodes, seconds, args.goals)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -394,6 +381,12 @@ def cmd_perf(args: argparse.Namespace) -> int:
     console.print(
         f"an update in float32 {result['update_float32_ms']:.2f} ms, with precision: bfloat16 "
         f"{result['update_bfloat16_ms']:.2f} ms ([bold]{result['bfloat16_speedup']:.2f}x[/])",
+        highlight=False,
+    )
+    console.print(
+        f"an update at batch 2 (its fixed cost) {result['update_floor_ms']:.2f} ms: ten seeds in "
+        f"lockstep sharing it would train at most [bold]{result['lockstep_ceiling']:.2f}x[/] "
+        "as fast",
         highlight=False,
     )
     write_json(Path(args.out), result)

@@ -92,6 +92,25 @@ def seeds_table(planned: list[dict], most: int) -> Table:
     return _table(headers, lines, wrap_first=True)
 
 
+def evaluation_size_table(rows: list[dict]) -> Table:
+    """`evaluation-size`: per pair of labels and human, the split and the two sizes."""
+    columns = {
+        "tasks": "tasks", "seeds": "seeds", "goals": "goals", "seed_sd": "sd seed",
+        "goal_sd": "sd goal", "interaction_sd": "sd seed x goal", "final_episodes": "episodes",
+        "best_episodes": "best", "spread_today": "spread", "spread_best": "at best",
+        "seeds_today": "seeds needed", "seeds_best": "at best", "cpu_best_vs_today": "cpu",
+        "curve_evaluation_share": "curve", "replayed": "replayed",
+    }  # fmt: skip
+    lines = [
+        [
+            row["pair"] + (f" ({row['human']})" if row["human"] else ""),
+            *(formatted(row, key) for key in columns),
+        ]
+        for row in rows
+    ]
+    return _table(["pair", *columns.values()], lines, wrap_first=True)
+
+
 def _need_legend(correction: dict) -> str:
     target = correction["delta"]
     against = f"a difference of delta {target:g}" if target is not None else "the observed one"

@@ -35,9 +35,18 @@ def seeds_for_power(
     if seeds < 2 or target < 1e-9:  # no difference (to the floats' rounding)
         return None
     sigma = math.sqrt(float(differences.var(axis=0, ddof=1).mean()))
+    differing = 1.0 if delta is not None else np.count_nonzero(differences) / differences.size
+    return seeds_at_spread(sigma, target, tasks, level, power, differing)
+
+
+def seeds_at_spread(
+    sigma: float, target: float, tasks: int, level: float, power: float, differing: float = 1.0
+) -> int:
+    """Seeds per cell for `power` at `level` against a difference `target` on each of `tasks`
+    tasks, when a pair's difference spreads by `sigma` within a task and a share `differing`
+    of the pairs differ at all (the exact test's floor counts only those)."""
     z_level = scipy.stats.norm.isf(level / 2.0)
     z_power = scipy.stats.norm.ppf(power)
     pairs = ((z_power * sigma + z_level * math.hypot(sigma, target)) / target) ** 2
-    differing = 1.0 if delta is not None else np.count_nonzero(differences) / differences.size
     exact = math.ceil(fewest_pairs(level) / (tasks * differing))
     return max(math.ceil(pairs / tasks), exact)
