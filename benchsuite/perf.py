@@ -135,8 +135,9 @@ def precision_ms(algo: PVP, updates: int = 20, rounds: int = 3) -> dict:
 
 
 def floor_ms(algo: PVP, updates: int = 100) -> float:
-    """A trained PVP's update at batch 2 (ms): its networks, buffers and optimisers shared
-    (the updates go on training it), its cost all but what grows with the batch."""
+    """A trained PVP's update at batch 2 (ms), its cost all but what grows with the batch. The
+    copy shares the learner's networks, buffers, optimisers and generator, so these updates go
+    on training it: measure it last."""
     small = copy.copy(algo)
     small.config = algo.config.model_copy(update={"batch_size": 2})
     for _ in range(10):

@@ -116,7 +116,9 @@ def evaluate_saved(
         return played, time.perf_counter() - start
 
 
-def evaluation_record(run_dir: Path, episodes: list[Episode], seconds: float, goals: Goals) -> dict:
+def evaluation_record(
+    run_dir: Path, episodes: list[Episode], seconds: float, goals: Goals, until_success: bool
+) -> dict:
     """What `benchsuite evaluate --json` prints (and RUN/evaluate-N.json holds): the saved
     policy's success, return and steps on the goals played, each episode's, and the run's own
     final success beside them."""
@@ -129,6 +131,7 @@ def evaluation_record(run_dir: Path, episodes: list[Episode], seconds: float, go
         "steps": sum(episode.length for episode in episodes),
         "seconds": seconds,
         "goals": goals,
+        "until_success": until_success,
         "run_final_success": recorded.final_success if recorded else None,
         "per_episode": [dataclasses.asdict(episode) for episode in episodes],
     }

@@ -10,7 +10,7 @@ from conftest import flat, run_cli
 
 from benchsuite.verdicts.evaluation_size import (
     VarianceSplit,
-    best_goals,
+    best_episodes,
     cpu_per_precision,
     pooled,
     variance_split,
@@ -32,7 +32,7 @@ def test_the_split_recovers_the_components_of_a_crossed_layout():
     assert split.seed == pytest.approx(0.04, rel=0.15)
     assert split.goal == pytest.approx(0.09, rel=0.2)
     assert split.interaction == pytest.approx(0.25, rel=0.02)
-    assert (split.seeds, split.goals) == (400, 300)
+    assert (split.seeds, split.episodes) == (400, 300)
 
 
 def test_the_spread_is_that_of_the_seeds_means_over_their_first_goals():
@@ -44,16 +44,18 @@ def test_the_spread_is_that_of_the_seeds_means_over_their_first_goals():
 
 
 def test_drawn_goals_add_the_goals_own_variance():
-    split = VarianceSplit(seed=0.01, goal=0.04, interaction=0.2, seeds=5, goals=50)
+    split = VarianceSplit(seed=0.01, goal=0.04, interaction=0.2, seeds=5, episodes=50)
     assert split.spread(10, drawn=True) ** 2 == pytest.approx(0.01 + 0.24 / 10)
     assert split.spread(10) ** 2 == pytest.approx(0.01 + 0.2 / 10)
 
 
-def test_negative_moment_estimates_are_zero():
+def test_raw_estimates_pool_without_bias_and_the_spread_floors_at_zero():
     rng = np.random.default_rng(2)
-    split = variance_split(rng.choice([-1.0, 0.0, 1.0], size=(3, 50)))  # no seed effect
-    assert split.seed >= 0.0 and split.goal >= 0.0
-    with pytest.raises(ValueError, match="two seeds and two goals"):
+    splits = [variance_split(rng.choice([-1.0, 0.0, 1.0], size=(3, 50))) for _ in range(400)]
+    assert min(split.seed for split in splits) < 0.0  # no seed effect: estimates either side
+    assert abs(pooled(splits).seed) < 0.002
+    assert VarianceSplit(-0.02, 0.0, 0.5, 3, 50).spread(50) == pytest.approx(0.1)
+    with pytest.raises(ValueError, match="two seeds and two episodes"):
         variance_split(np.zeros((1, 10)))
 
 
@@ -64,15 +66,15 @@ def test_negative_moment_estimates_are_zero():
 def test_the_best_number_of_goals_has_the_least_cpu_per_precision(
     seed, interaction, run_s, episode_s
 ):
-    split = VarianceSplit(seed=seed, goal=0.0, interaction=interaction, seeds=5, goals=100)
-    best = best_goals(split, run_s, episode_s, most=100)
+    split = VarianceSplit(seed=seed, goal=0.0, interaction=interaction, seeds=5, episodes=100)
+    best = best_episodes(split, run_s, episode_s, most=100)
     costs = {m: cpu_per_precision(split, m, run_s, episode_s) for m in range(1, 101)}
     assert costs[best] == min(costs.values())
 
 
 def test_no_seed_variance_plays_as_many_goals_as_measured():
-    split = VarianceSplit(seed=0.0, goal=0.0, interaction=0.3, seeds=3, goals=50)
-    assert best_goals(split, 100.0, 1.0, most=50) == 50
+    split = VarianceSplit(seed=0.0, goal=0.0, interaction=0.3, seeds=3, episodes=50)
+    assert best_episodes(split, 100.0, 1.0, most=50) == 50
 
 
 def test_pooled_is_the_mean_over_tasks():
@@ -83,9 +85,7 @@ def test_pooled_is_the_mean_over_tasks():
 def test_seeds_at_a_spread_are_those_of_differences_that_spread_so():
     differences = np.random.default_rng(3).normal(0.05, 0.2, size=(10, 3))
     sigma = float(np.sqrt(differences.var(axis=0, ddof=1).mean()))
-    assert seeds_for_power(differences, 0.05, 0.8, 0.1) == seeds_at_spread(
-        sigma, 0.1, 3, 0.05, 0.8
-    )
+    assert seeds_for_power(differences, 0.05, 0.8, 0.1) == seeds_at_spread(sigma, 0.1, 3, 0.05, 0.8)
 
 
 SUITE = """\
@@ -114,13 +114,13 @@ def test_the_command_splits_the_pairs_differences_from_the_policies_it_plays(fol
     done = run_cli("evaluation-size", str(folder), "--episodes", "6", "--json")
     assert done.returncode == 0, done.stderr
     (row,) = json.loads(done.stdout)
-    assert (row["pair"], row["human"], row["seeds"], row["goals"]) == (
+    assert (row["pair"], row["human"], row["seeds"], row["episodes"]) == (
         "bc vs bc_more",
         "careful",
         2,
         6,
     )
-    assert row["final_episodes"] == 3 and row["replayed"] == "4/4" and row["skipped"] == 0
+    assert row["final_episodes"] == 3 and row["replayed"] == "4/4" and row["skipped_pairs"] == 0
     outcomes = {}
     for run in sorted(folder.glob("*/evaluate-6.json")):
         record = json.loads(run.read_text())
@@ -141,8 +141,21 @@ def test_the_command_splits_the_pairs_differences_from_the_policies_it_plays(fol
     fewer = run_cli("evaluation-size", str(folder), "--episodes", "4", "--json")
     (short,) = json.loads(fewer.stdout)
     assert not list(folder.glob("*/evaluate-4.json"))  # the first 4 goals of the 6 played
-    assert short["goals"] == 4 and short["replayed"] == "4/4"
+    assert short["episodes"] == 4 and short["replayed"] == "4/4"
     assert short["spread_today"] == pytest.approx(variance_split(differences[:, :4]).spread(3))
+
+
+def test_a_label_without_a_human_pairs_with_the_others_human(tmp_path):
+    from benchsuite.report.evaluation_size import _pair_runs
+
+    keys = {("pvp", "careful", "reach-v3", 0): "a", ("pvp", "careful", "reach-v3", 1): "b"}
+    keys |= {("td3", None, "reach-v3", 0): "c", ("td3", None, "reach-v3", 1): "d"}
+    assert _pair_runs(keys, ("pvp", "td3"), "careful") == {
+        "reach-v3": {0: ("a", "c"), 1: ("b", "d")}
+    }
+    assert _pair_runs(keys, ("td3", "pvp"), "careful") == {
+        "reach-v3": {0: ("c", "a"), 1: ("d", "b")}
+    }
 
 
 def test_an_unknown_label_is_bad_input(folder):

@@ -62,7 +62,7 @@ def test_perf_prints_the_breakdown_and_writes_the_limit(tmp_path):
     )
     assert "with precision: bfloat16" in done.stdout
     assert 0 < perf["update_floor_ms"] < perf["update_ms"]
-    assert 1.0 < perf["lockstep_ceiling"] and "ten seeds in lockstep" in text
+    assert perf["lockstep_ceiling"] > 1.0 and "ten seeds in lockstep" in text
     assert len(perf["ratio_rounds"]) == 2 and perf["ratio_min"] <= perf["ratio_max"]
     assert ("warning: the rounds' ratios" in done.stderr) == perf["rounds_disagree"]
     assert perf["fraction_of_limit"] == pytest.approx(

@@ -181,13 +181,14 @@ def cmd_evaluation_size(args: argparse.Namespace) -> int:
         return 0
     console.print(evaluation_size_table(rows))
     console.print(
-        f"sd: the standard deviation of a paired difference in success, per goal played, "
-        f"between seeds, between goals and of their interaction; spread: over seeds, with the "
-        f"final evaluation's episodes today and at the best number; seeds: per cell for "
-        f"{100 * args.power:.0f}% power at level {args.level:g} against {args.delta:g}; cpu: a "
-        "verdict's CPU time at the best number over today's; curve: the curve's other evaluations' "
-        "share of a run's time; replayed: runs whose first goals "
-        "give their final success again",
+        "played: the episodes each policy played; sd: the standard deviation of a paired "
+        "difference in success, per episode, between seeds, between goals and of their "
+        "interaction; episodes: the final evaluation's today; best: those of the least CPU per "
+        "precision (>=: the most played, more may be better); spread: over seeds, today and at "
+        f"best; seeds needed: per cell, for {100 * args.power:.0f}% power at level "
+        f"{args.level:g} against {args.delta:g} on the tasks split; cpu: a verdict's one-thread "
+        "time at best over today's; curve: the curve's other evaluations' share of a run's "
+        "time; replayed: runs whose first episodes give their final success again",
         highlight=False,
     )
     return 0

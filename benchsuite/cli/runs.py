@@ -245,13 +245,19 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from benchsuite.saved import evaluate_saved, evaluation_record
+    from benchsuite.saved import (
+        evaluate_saved,
+        evaluation_record,
+        plays_until_success,
+        read_spec,
+    )
 
     run_dir = Path(args.run)
     if args.video:
         return _evaluate_video(args, run_dir)
     episodes, seconds = evaluate_saved(run_dir, args.episodes, args.until_success, args.goals)
-    report = evaluation_record(run_dir, episodes, seconds, args.goals)
+    until_success = plays_until_success(read_spec(run_dir).budget, args.until_success)
+    report = evaluation_record(run_dir, episodes, seconds, args.goals, until_success)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0

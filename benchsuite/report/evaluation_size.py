@@ -22,7 +22,7 @@ from benchsuite.report.runs import Run, load_runs
 from benchsuite.saved import POLICY_FILES, evaluate_saved, evaluation_record
 from benchsuite.verdicts.evaluation_size import (
     VarianceSplit,
-    best_goals,
+    best_episodes,
     cpu_per_precision,
     pooled,
     variance_split,
@@ -35,24 +35,29 @@ def evaluation_file(run: Run, episodes: int) -> Path:
 
 
 def kept_evaluation(run: Run, episodes: int) -> dict | None:
-    """The run's kept evaluation of at least `episodes` goals, cut to its first `episodes`
-    (the first N goals of a longer evaluation are an N-goal one; `replayed` checks it on the
-    final evaluation's), None if it has none."""
+    """The run's kept evaluation of at least `episodes` fixed goals, played as its run's
+    evaluations were (until success or not), cut to its first `episodes`: the first N goals
+    of a longer evaluation are an N-goal one. None if it has none."""
     lengths = sorted(
         int(file.stem.removeprefix("evaluate-"))
         for file in run.path.glob("evaluate-*.json")
         if file.stem.removeprefix("evaluate-").isdigit()
     )
-    longer = [length for length in lengths if length >= episodes]
-    if not longer:
-        return None
-    record = read_json(evaluation_file(run, longer[0]))
-    return {
-        **record,
-        "episodes": episodes,
-        "seconds": record["seconds"] * episodes / record["episodes"],
-        "per_episode": record["per_episode"][:episodes],
-    }
+    until_success = run.spec.budget.eval_until_success
+    for length in (length for length in lengths if length >= episodes):
+        record = read_json(evaluation_file(run, length))
+        if (
+            record.get("goals") == "fixed"
+            and record.get("until_success", until_success) == until_success
+            and len(record["per_episode"]) >= episodes
+        ):
+            return {
+                **record,
+                "episodes": episodes,
+                "seconds": record["seconds"] * episodes / record["episodes"],
+                "per_episode": record["per_episode"][:episodes],
+            }
+    return None
 
 
 def played(run: Run, episodes: int) -> dict | None:
@@ -66,7 +71,8 @@ def played(run: Run, episodes: int) -> dict | None:
     if not any((run.path / name).is_file() for name in POLICY_FILES):
         return None
     episodes_played, seconds = evaluate_saved(run.path, episodes)
-    record = evaluation_record(run.path, episodes_played, seconds, "fixed")
+    until_success = run.spec.budget.eval_until_success
+    record = evaluation_record(run.path, episodes_played, seconds, "fixed", until_success)
     write_json(evaluation_file(run, episodes), record)
     return record
 
@@ -95,106 +101,137 @@ def evaluation_size(
 ) -> list[dict]:
     """Per pair of labels and human: the variance split of their paired difference in success,
     today's and the best number of final evaluation episodes, the spread and the seeds per cell
-    (for `power` at `level` against `delta`) at each, and the CPU a verdict costs at the best
-    number against today's. `on_play` is told of each run it plays (not those read again)."""
-    runs = [run for run in load_runs(results) if run.summary.status == "done"]
+    (for `power` at `level` against `delta`, on the tasks split) at each, and the CPU a verdict
+    costs at the best number against today's. A label without a human (td3, expert) pairs
+    with every human of the other. `on_play` is told of each run it plays."""
+    runs = [
+        run
+        for run in load_runs(results)
+        if run.summary.status == "done" and run.spec is not None and run.summary.wall_s
+    ]
     by_key = {
         (run.summary.algorithm_label, run.summary.human_label, run.task, run.summary.seed): run
         for run in runs
     }
     rows = []
     for first, second in label_pairs(runs, pairs):
-        humans = sorted(
-            {human for label, human, _, _ in by_key if label == first}, key=lambda h: h or ""
-        )
-        for human in humans:
-            row = _pair_row(by_key, first, second, human, episodes, on_play)
+        humans = {human for label, human, _, _ in by_key if label in (first, second)}
+        for human in sorted(humans - {None}) or [None]:
+            row = _pair_row(by_key, (first, second), human, episodes, on_play)
             if row is not None:
                 rows.append(_with_sizes(row, delta, level, power))
     return rows
 
 
-def _pair_row(by_key, first, second, human, episodes, on_play) -> dict | None:
+def _pair_runs(by_key: dict, labels: tuple[str, str], human: str | None) -> dict:
+    """{task: {seed: (run of the first label, run of the second)}} for the seeds both have."""
+
+    def run_of(label: str, task: str, seed: int) -> Run | None:
+        return by_key.get((label, human, task, seed)) or by_key.get((label, None, task, seed))
+
+    pairs: dict = {}
+    for _, _, task, seed in by_key:
+        runs = tuple(run_of(label, task, seed) for label in labels)
+        if None not in runs:
+            pairs.setdefault(task, {})[seed] = runs
+    return pairs
+
+
+def _run_times(run: Run, record: dict) -> tuple[float, float, float | None]:
+    """(the run's seconds apart from its final evaluation, a final evaluation episode's
+    seconds, the curve's other evaluations' share of the first): the run's own timers where
+    its summary has them (the mean episode over its evaluations), else the replay's."""
+    budget = run.spec.budget
+    final = budget.episodes_at(budget.env_steps)
+    evaluation_s = (run.summary.time_s or {}).get("evaluation")
+    if evaluation_s is None:
+        episode_s, curve_s = record["seconds"] / record["episodes"], None
+    else:
+        played = (budget.evaluation_points() - 1) * budget.eval_episodes + final
+        episode_s = evaluation_s / played
+        curve_s = evaluation_s - final * episode_s
+    run_s = max(run.summary.wall_s - final * episode_s, episode_s)
+    return run_s, episode_s, None if curve_s is None else curve_s / run_s
+
+
+def _pair_row(by_key, labels, human, episodes, on_play) -> dict | None:
     """The split and the times of one pair of labels with one human, None without two seeds
-    of both labels' evaluations on any task. A run's time apart from its final evaluation
-    (`run_s`) and its curve's other evaluations' share of it take the final policy's time per
-    episode for the final evaluation's."""
-    splits, run_s, episode_s, curve_share, final_episodes = [], [], [], [], set()
-    replayed = skipped = 0
-    tasks = sorted({task for label, h, task, _ in by_key if label == first and h == human})
-    for task in tasks:
-        records = {}
-        for (label, h, t, seed), run in by_key.items():
-            if label in (first, second) and h == human and t == task:
+    of both labels' evaluations on any task."""
+    splits, times, finals, shares = [], [], set(), []
+    replayed = compared = skipped = 0
+    for _, seeds in sorted(_pair_runs(by_key, labels, human).items()):
+        outcomes = {}
+        for seed, runs in seeds.items():
+            for run in runs:
                 if on_play is not None and kept_evaluation(run, episodes) is None:
                     on_play(run)
-                records[(label, seed)] = (run, played(run, episodes))
-        skipped += sum(record is None for _, record in records.values())
-        seeds = sorted(
-            seed
-            for label, seed in records
-            if label == first
-            and records[(first, seed)][1] is not None
-            and records.get((second, seed), (None, None))[1] is not None
-        )
-        if len(seeds) < 2:
-            continue
-        successes = {}
-        for key in [(label, seed) for seed in seeds for label in (first, second)]:
-            run, record = records[key]
-            outcomes = np.array([float(episode["success"]) for episode in record["per_episode"]])
-            successes[key] = outcomes
-            final = run.spec.budget.episodes_at(run.spec.budget.env_steps)
-            per_episode = record["seconds"] / record["episodes"]
-            final_episodes.add(final)
-            episode_s.append(per_episode)
-            run_s.append(run.summary.wall_s - final * per_episode)
-            evaluation_s = (run.summary.time_s or {}).get("evaluation")
-            if evaluation_s is not None:
-                curve_share.append(max(0.0, evaluation_s - final * per_episode) / run_s[-1])
-            replayed += float(outcomes[:final].mean()) == run.summary.final_success
-        differences = np.array([successes[(first, s)] - successes[(second, s)] for s in seeds])
-        splits.append(variance_split(differences))
+            records = [played(run, episodes) for run in runs]
+            if any(record is None for record in records):
+                skipped += 1
+                continue
+            outcomes[seed] = [
+                np.array([float(e["success"]) for e in record["per_episode"]]) for record in records
+            ]
+            for run, record, success in zip(runs, records, outcomes[seed], strict=True):
+                run_s, episode_s, share = _run_times(run, record)
+                times.append((run_s, episode_s))
+                shares += [] if share is None else [share]
+                final = run.spec.budget.episodes_at(run.spec.budget.env_steps)
+                finals.add(final)
+                if final <= episodes:
+                    compared += 1
+                    replayed += float(success[:final].mean()) == run.summary.final_success
+        if len(outcomes) >= 2:
+            splits.append(variance_split(np.array([a - b for a, b in outcomes.values()])))
     if not splits:
         return None
+    run_s, episode_s = np.mean(times, axis=0)
     return {
-        "pair": f"{first} vs {second}",
+        "pair": " vs ".join(labels),
         "human": human,
         "tasks": len(splits),
         "seeds": min(split.seeds for split in splits),
-        "goals": episodes,
+        "episodes": episodes,
         "split": pooled(splits),
-        "final_episodes": max(final_episodes),
-        "run_s": float(np.mean(run_s)),
-        "episode_s": float(np.mean(episode_s)),
-        "curve_evaluation_share": float(np.mean(curve_share)) if curve_share else None,
-        "replayed": f"{replayed}/{len(run_s)}",
-        "skipped": skipped,
+        "final_episodes": max(finals),
+        "run_s": float(run_s),
+        "episode_s": float(episode_s),
+        "curve_evaluation_share": float(np.mean(shares)) if shares else None,
+        "replayed": f"{replayed}/{compared}" if compared else None,
+        "skipped_pairs": skipped,
     }
 
 
 def _with_sizes(row: dict, delta: float, level: float, power: float) -> dict:
     """The row with the best number of episodes and what each number gives a verdict; no best
-    number where the pairs never differ (nothing to spend episodes on)."""
+    number where the pairs never differ (nothing to spend episodes on). `best_capped`: the
+    best is the most measured, and more might do better still."""
     split: VarianceSplit = row.pop("split")
-    today, most = row["final_episodes"], row["goals"]
+    today, most = row["final_episodes"], row["episodes"]
     sizes = {
-        "seed_sd": float(np.sqrt(split.seed)),
-        "goal_sd": float(np.sqrt(split.goal)),
-        "interaction_sd": float(np.sqrt(split.interaction)),
+        "seed_sd": float(np.sqrt(max(split.seed, 0.0))),
+        "goal_sd": float(np.sqrt(max(split.goal, 0.0))),
+        "interaction_sd": float(np.sqrt(max(split.interaction, 0.0))),
         "spread_today": split.spread(today),
     }
-    if split.seed + split.interaction == 0.0:
-        none = ("best_episodes", "spread_best", "seeds_today", "seeds_best", "cpu_best_vs_today")
-        return {**row, **sizes, **dict.fromkeys(none)}
-    best = best_goals(split, row["run_s"], row["episode_s"], most)
+    none = ("best_episodes", "best_capped", "spread_best", "seeds_today", "seeds_best")
+    if split.spread(1) == 0.0:
+        return {**row, **sizes, **dict.fromkeys((*none, "cpu_best_vs_today"))}
+    best = best_episodes(split, row["run_s"], row["episode_s"], most)
     costs = {m: cpu_per_precision(split, m, row["run_s"], row["episode_s"]) for m in (today, best)}
+    seeds = {
+        m: seeds_at_spread(split.spread(m), delta, row["tasks"], level, power)
+        if split.spread(m) > 0.0
+        else None
+        for m in (today, best)
+    }
     return {
         **row,
         **sizes,
         "best_episodes": best,
+        "best_capped": best == most,
         "spread_best": split.spread(best),
-        "seeds_today": seeds_at_spread(split.spread(today), delta, row["tasks"], level, power),
-        "seeds_best": seeds_at_spread(split.spread(best), delta, row["tasks"], level, power),
-        "cpu_best_vs_today": costs[best] / costs[today],
+        "seeds_today": seeds[today],
+        "seeds_best": seeds[best],
+        "cpu_best_vs_today": costs[best] / costs[today] if costs[today] else None,
     }

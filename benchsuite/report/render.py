@@ -95,19 +95,19 @@ def seeds_table(planned: list[dict], most: int) -> Table:
 def evaluation_size_table(rows: list[dict]) -> Table:
     """`evaluation-size`: per pair of labels and human, the split and the two sizes."""
     columns = {
-        "tasks": "tasks", "seeds": "seeds", "goals": "goals", "seed_sd": "sd seed",
+        "tasks": "tasks", "seeds": "seeds", "episodes": "played", "seed_sd": "sd seed",
         "goal_sd": "sd goal", "interaction_sd": "sd seed x goal", "final_episodes": "episodes",
         "best_episodes": "best", "spread_today": "spread", "spread_best": "at best",
         "seeds_today": "seeds needed", "seeds_best": "at best", "cpu_best_vs_today": "cpu",
         "curve_evaluation_share": "curve", "replayed": "replayed",
     }  # fmt: skip
-    lines = [
-        [
-            row["pair"] + (f" ({row['human']})" if row["human"] else ""),
-            *(formatted(row, key) for key in columns),
-        ]
-        for row in rows
-    ]
+    lines = []
+    for row in rows:
+        cells = {key: formatted(row, key) for key in columns}
+        if row["best_capped"]:
+            cells["best_episodes"] = f">={row['best_episodes']}"
+        human = f" ({row['human']})" if row["human"] else ""
+        lines.append([row["pair"] + human, *cells.values()])
     return _table(["pair", *columns.values()], lines, wrap_first=True)
 
 

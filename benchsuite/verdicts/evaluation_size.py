@@ -1,6 +1,6 @@
 """How the variance of a paired difference in final success splits between training seeds and
-evaluation goals, and the number of goals that buys a verdict the most precision per CPU
-second.
+evaluation goals, and the number of final evaluation episodes (one a goal) that buys a
+verdict the most precision per CPU second.
 
 A comparison pairs two algorithms' runs of one seed; both play the same fixed goals. Their
 difference on goal g of seed s, D[s, g] = Y_a[s, g] - Y_b[s, g], is a crossed layout of
@@ -11,7 +11,7 @@ success over the first m goals then spreads over seeds as
 
 (every pair plays the same goals, so their own effect is the same in every pair); were the
 goals drawn anew for each run, as PVP4Real's evaluation draws its scenarios, `goal / m` would
-add. The variances are the two-way ANOVA's moment estimates, negative ones set to 0.
+add. The variances are the two-way ANOVA's moment estimates.
 
 A seed's CPU time is the run's other work plus m episodes; the verdict's precision grows as
 seeds / spread(m)^2. Their product is least at m* = sqrt(run_s * interaction / (episode_s *
@@ -26,40 +26,42 @@ import numpy as np
 
 @dataclass(frozen=True)
 class VarianceSplit:
-    """The variance components of a paired difference in success, per goal played."""
+    """The variance components of a paired difference in success, per episode played (the
+    moment estimates as they come: a small component may be estimated below 0)."""
 
-    seed: float  # between training seeds: what more goals cannot remove
-    goal: float  # between goals, the same for every pair of fixed goals
-    interaction: float  # seed x goal: what each seed's goals add, shrinking as 1 / goals
+    seed: float  # between training seeds: what more episodes cannot remove
+    goal: float  # between goals, the same in every pair when the goals are fixed
+    interaction: float  # seed x goal (with each episode's own noise): shrinks as 1 / episodes
     seeds: int
-    goals: int
+    episodes: int
 
-    def spread(self, goals: int, drawn: bool = False) -> float:
-        """The standard deviation over seeds of the difference in success on `goals` goals
+    def spread(self, episodes: int, drawn: bool = False) -> float:
+        """The standard deviation over seeds of the difference in success on `episodes` goals
         (fixed ones, or with `drawn` ones each run draws anew)."""
-        per_goal = self.interaction + (self.goal if drawn else 0.0)
-        return math.sqrt(self.seed + per_goal / goals)
+        per_episode = self.interaction + (max(self.goal, 0.0) if drawn else 0.0)
+        return math.sqrt(max(self.seed, 0.0) + per_episode / episodes)
 
 
 def variance_split(differences: np.ndarray) -> VarianceSplit:
-    """The components of (seeds, goals) paired differences of success (1, 0 or -1 a goal).
+    """The components of (seeds, episodes) paired differences of success (1, 0 or -1 each).
 
     Args:
-        differences: at least two seeds and two goals.
+        differences: at least two seeds and two episodes, on the same goals for every seed.
 
     Returns:
-        The split, its negative moment estimates set to 0.
+        The split, its estimates raw, so that pooling them over tasks is unbiased (`spread`
+        takes a negative seed part as 0).
     """
-    seeds, goals = differences.shape
-    if seeds < 2 or goals < 2:
-        raise ValueError(f"a split needs two seeds and two goals, got {seeds} and {goals}")
+    seeds, episodes = differences.shape
+    if seeds < 2 or episodes < 2:
+        raise ValueError(f"a split needs two seeds and two episodes, got {seeds} and {episodes}")
     by_seed = differences.mean(axis=1)
     by_goal = differences.mean(axis=0)
     residual = differences - by_seed[:, None] - by_goal[None, :] + differences.mean()
-    mean_square = float((residual**2).sum()) / ((seeds - 1) * (goals - 1))
-    seed = (goals * float(by_seed.var(ddof=1)) - mean_square) / goals
+    mean_square = float((residual**2).sum()) / ((seeds - 1) * (episodes - 1))
+    seed = (episodes * float(by_seed.var(ddof=1)) - mean_square) / episodes
     goal = (seeds * float(by_goal.var(ddof=1)) - mean_square) / seeds
-    return VarianceSplit(max(seed, 0.0), max(goal, 0.0), mean_square, seeds, goals)
+    return VarianceSplit(seed, goal, mean_square, seeds, episodes)
 
 
 def pooled(splits: list[VarianceSplit]) -> VarianceSplit:
@@ -69,25 +71,26 @@ def pooled(splits: list[VarianceSplit]) -> VarianceSplit:
         goal=float(np.mean([split.goal for split in splits])),
         interaction=float(np.mean([split.interaction for split in splits])),
         seeds=min(split.seeds for split in splits),
-        goals=min(split.goals for split in splits),
+        episodes=min(split.episodes for split in splits),
     )
 
 
-def cpu_per_precision(split: VarianceSplit, goals: int, run_s: float, episode_s: float) -> float:
+def cpu_per_precision(split: VarianceSplit, episodes: int, run_s: float, episode_s: float) -> float:
     """CPU seconds a seed costs times the variance it leaves: lower buys a verdict cheaper.
 
     Args:
-        goals: final evaluation episodes.
+        episodes: final evaluation episodes.
         run_s: a run's seconds apart from its final evaluation.
         episode_s: the seconds of one final evaluation episode.
     """
-    return (run_s + goals * episode_s) * split.spread(goals) ** 2
+    return (run_s + episodes * episode_s) * split.spread(episodes) ** 2
 
 
-def best_goals(split: VarianceSplit, run_s: float, episode_s: float, most: int) -> int:
-    """The final evaluation's episodes, from 1 to `most`, of the least `cpu_per_precision`."""
+def best_episodes(split: VarianceSplit, run_s: float, episode_s: float, most: int) -> int:
+    """The final evaluation's episodes, from 1 to `most`, of the least `cpu_per_precision`
+    (the cost is convex in them: the optimum's two neighbours hold the least)."""
     if split.seed <= 0.0:
         return most
-    optimum = math.sqrt(run_s * split.interaction / (episode_s * split.seed))
+    optimum = math.sqrt(run_s * max(split.interaction, 0.0) / (episode_s * split.seed))
     candidates = {min(most, max(1, math.floor(optimum))), min(most, max(1, math.ceil(optimum)))}
     return min(sorted(candidates), key=lambda m: cpu_per_precision(split, m, run_s, episode_s))
