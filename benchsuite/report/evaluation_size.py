@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchsuite.budget import Budget
 from benchsuite.errors import BadInput
 from benchsuite.files import read_json, write_json
 from benchsuite.report.runs import Run, load_runs
@@ -43,7 +44,7 @@ def kept_evaluation(run: Run, episodes: int) -> dict | None:
         for file in run.path.glob("evaluate-*.json")
         if file.stem.removeprefix("evaluate-").isdigit()
     )
-    until_success = run.spec.budget.eval_until_success
+    until_success = _budget(run).eval_until_success
     for length in (length for length in lengths if length >= episodes):
         record = read_json(evaluation_file(run, length))
         if (
@@ -71,10 +72,17 @@ def played(run: Run, episodes: int) -> dict | None:
     if not any((run.path / name).is_file() for name in POLICY_FILES):
         return None
     episodes_played, seconds = evaluate_saved(run.path, episodes)
-    until_success = run.spec.budget.eval_until_success
+    until_success = _budget(run).eval_until_success
     record = evaluation_record(run.path, episodes_played, seconds, "fixed", until_success)
     write_json(evaluation_file(run, episodes), record)
     return record
+
+
+def _budget(run: Run) -> Budget:
+    """The budget of a run of `evaluation_size` (it keeps only the runs with a spec.yaml)."""
+    if run.spec is None:
+        raise BadInput(f"{run.path}: no spec.yaml, so no budget to evaluate it by")
+    return run.spec.budget
 
 
 def label_pairs(runs: list[Run], pairs: list[tuple[str, str]]) -> list[tuple[str, str]]:
@@ -116,7 +124,8 @@ def evaluation_size(
     rows = []
     for first, second in label_pairs(runs, pairs):
         humans = {human for label, human, _, _ in by_key if label in (first, second)}
-        for human in sorted(humans - {None}) or [None]:
+        named: list[str | None] = [*sorted(human for human in humans if human is not None)]
+        for human in named or [None]:
             row = _pair_row(by_key, (first, second), human, episodes, on_play)
             if row is not None:
                 rows.append(_with_sizes(row, delta, level, power))
@@ -141,7 +150,7 @@ def _run_times(run: Run, record: dict) -> tuple[float, float, float | None]:
     """(the run's seconds apart from its final evaluation, a final evaluation episode's
     seconds, the curve's other evaluations' share of the first): the run's own timers where
     its summary has them (the mean episode over its evaluations), else the replay's."""
-    budget = run.spec.budget
+    budget = _budget(run)
     final = budget.episodes_at(budget.env_steps)
     evaluation_s = (run.summary.time_s or {}).get("evaluation")
     if evaluation_s is None:
@@ -165,8 +174,8 @@ def _pair_row(by_key, labels, human, episodes, on_play) -> dict | None:
             for run in runs:
                 if on_play is not None and kept_evaluation(run, episodes) is None:
                     on_play(run)
-            records = [played(run, episodes) for run in runs]
-            if any(record is None for record in records):
+            records = [record for record in (played(run, episodes) for run in runs) if record]
+            if len(records) < len(runs):
                 skipped += 1
                 continue
             outcomes[seed] = [
@@ -176,7 +185,7 @@ def _pair_row(by_key, labels, human, episodes, on_play) -> dict | None:
                 run_s, episode_s, share = _run_times(run, record)
                 times.append((run_s, episode_s))
                 shares += [] if share is None else [share]
-                final = run.spec.budget.episodes_at(run.spec.budget.env_steps)
+                final = _budget(run).episodes_at(_budget(run).env_steps)
                 finals.add(final)
                 if final <= episodes:
                     compared += 1
