@@ -35,6 +35,8 @@ REPORTS = {
     "baselines/pvp-forms": ["--vs", "pvp4real_bc20"],
     "baselines/default-pvp": [],
     "baselines/imitation-refits": [],
+    "baselines/human-tolerance": [],
+    "baselines/precision": [],
 }
 """Each committed results folder and the options its report/ is written with."""
 DOCUMENTS = ["README.md", "docs/results.md", "docs/algorithms.md", "docs/suites.md"]
