@@ -5,7 +5,9 @@ description: >-
   drawn from the expert's Gaussian, no mistakes and no misses. Its expert cannot be shipped
   (the repository has no license): MetaDrive's own stands in, its std floored at that of
   PVP4Real's checkpoint (0.136 steering, 0.458 throttle), so it judges and draws as
-  tolerantly. Its learner settings: PVP4Real's form, BC weight 1.0, batch 1,024, learning
+  tolerantly; its Gaussian is centred on the expert's raw mean, as the authors' driver's.
+  The final evaluation plays 50 scenarios, where the curve's points play 10
+  (docs/suites.md, "The final evaluation's size"). Its learner settings: PVP4Real's form, BC weight 1.0, batch 1,024, learning
   starts 10. The three methods its scripts run with that driver: PVP4Real, HG-DAgger (the
   masked BC term alone, the driver in the loop) and BC (the driver in control throughout,
   12,500 BC steps at PVP4Real's batch and step size). The authors' expert is one --set away:
@@ -15,6 +17,7 @@ budget:
   env_steps: 25000
   eval_every: 5000
   eval_episodes: 10
+  final_eval_episodes: 50
 tasks: [metadrive-safe-v0]
 humans:
   pvp4real_driver:
@@ -22,6 +25,7 @@ humans:
     rule: density
     std_floor: [0.136, 0.458]
     takeover_action: sample
+    gaussian_mean: raw
 algorithms:
   pvp4real: {algo: pvp, form: pvp4real, bc_coef: 1.0, batch_size: 1024, learning_starts: 10}
   hg_dagger:
