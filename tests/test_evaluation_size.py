@@ -164,3 +164,6 @@ def test_an_unknown_label_is_bad_input(folder):
     assert "no finished runs of pvp (labels here: bc, bc_more)" in flat(done.stderr)
     done = run_cli("evaluation-size", str(folder), "--pair", "bc")
     assert done.returncode == 2 and "give two algorithm labels as A:B" in flat(done.stderr)
+    done = run_cli("evaluation-size", str(folder), "--power", "1.5")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "--power: must be a number between 0 and 1, got 1.5" in flat(done.stderr)

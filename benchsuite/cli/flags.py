@@ -78,6 +78,14 @@ def positive_float(text: str) -> float:
     return value
 
 
+def probability(text: str) -> float:
+    """A number strictly between 0 and 1 (a level, a power)."""
+    value = positive_float(text)
+    if not value < 1.0:
+        raise argparse.ArgumentTypeError(f"must be a number between 0 and 1, got {text}")
+    return value
+
+
 COMMAND_BUDGET = {"env_steps": 10_000, "eval_every": 2_000}
 """What `train` and `collect` take for the budget keys that a suite must give."""
 

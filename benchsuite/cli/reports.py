@@ -12,6 +12,7 @@ from benchsuite.cli.flags import (
     json_flag,
     positive_float,
     positive_int,
+    probability,
     set_flag,
 )
 from benchsuite.cli.render import console
@@ -175,7 +176,11 @@ def cmd_evaluation_size(args: argparse.Namespace) -> int:
             on_play=lambda run: status.update(f"playing {run.path.name}"),
         )
     if not rows:
-        raise BadInput(f"{args.results}: no pair of labels has two seeds on a task to split")
+        raise BadInput(
+            f"{args.results}: no pair of labels has two seeds on a task with both runs played: "
+            "a run needs its saved policy (model.pt or model.zip) or a kept evaluate-N.json of "
+            "at least --episodes goals (baselines/ hold no model files)"
+        )
     if args.json:
         print(json.dumps(rows, indent=2, allow_nan=False))
         return 0
@@ -226,10 +231,10 @@ def add_evaluation_size(commands) -> None:
         "--delta", type=positive_float, default=0.1, help="the difference a verdict must detect"
     )
     sizing.add_argument(
-        "--level", type=positive_float, default=0.05, help="the verdict's two-sided level"
+        "--level", type=probability, default=0.05, help="the verdict's two-sided level"
     )
     sizing.add_argument(
-        "--power", type=positive_float, default=0.8, help="the verdict's planned power"
+        "--power", type=probability, default=0.8, help="the verdict's planned power"
     )
     json_flag(sizing)
     sizing.set_defaults(handler=cmd_evaluation_size)

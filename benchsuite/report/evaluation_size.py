@@ -61,16 +61,18 @@ def kept_evaluation(run: Run, episodes: int) -> dict | None:
     return None
 
 
-def played(run: Run, episodes: int) -> dict | None:
+def played(run: Run, episodes: int, on_play: Callable[[Run], None] | None = None) -> dict | None:
     """The run's saved policy on its first `episodes` fixed goals (`benchsuite evaluate
-    --json`'s record): a kept evaluation of as many goals or more, or played now and kept as
-    RUN/evaluate-N.json; None for a run with neither a kept evaluation nor a saved policy (a
-    folder copied without its policy, as baselines/ are)."""
+    --json`'s record): a kept evaluation of as many goals or more, or played now (`on_play`
+    is told first) and kept as RUN/evaluate-N.json; None for a run with neither a kept
+    evaluation nor a saved policy (a folder copied without its policy, as baselines/ are)."""
     kept = kept_evaluation(run, episodes)
     if kept is not None:
         return kept
     if not any((run.path / name).is_file() for name in POLICY_FILES):
         return None
+    if on_play is not None:
+        on_play(run)
     episodes_played, seconds = evaluate_saved(run.path, episodes)
     until_success = _budget(run).eval_until_success
     record = evaluation_record(run.path, episodes_played, seconds, "fixed", until_success)
@@ -171,10 +173,7 @@ def _pair_row(by_key, labels, human, episodes, on_play) -> dict | None:
     for _, seeds in sorted(_pair_runs(by_key, labels, human).items()):
         outcomes = {}
         for seed, runs in seeds.items():
-            for run in runs:
-                if on_play is not None and kept_evaluation(run, episodes) is None:
-                    on_play(run)
-            records = [record for record in (played(run, episodes) for run in runs) if record]
+            records = [record for run in runs if (record := played(run, episodes, on_play))]
             if len(records) < len(runs):
                 skipped += 1
                 continue
