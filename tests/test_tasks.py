@@ -83,6 +83,26 @@ def test_eval_goals_are_the_same_in_another_process():
         assert theirs[name] == ours, name  # exact: JSON round-trips floats
 
 
+def test_a_meta_world_env_starts_no_process():
+    """glfw's library search starts a Python per candidate; one hit by a Ctrl-C prints its
+    traceback into the command's output (tests/test_runner.py's interrupted command)."""
+    script = textwrap.dedent(
+        """
+        import subprocess
+
+        def refuse(args, *rest, **options):
+            raise AssertionError(f"a process started: {args[:2]}")
+
+        subprocess.Popen = refuse
+        from benchsuite.registry import TASKS
+        TASKS.get("reach-v3").make_env(0, None).reset()
+        """
+    )
+    env = {key: value for key, value in os.environ.items() if key != "PYGLFW_LIBRARY"}
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env)
+    assert result.returncode == 0, result.stderr
+
+
 @pytest.mark.parametrize("name", EVAL_TASKS)
 def test_eval_goals_do_not_depend_on_the_training_seed(name):
     task = TASKS.get(name)

@@ -1,9 +1,29 @@
 """Task families. A task makes seeded training envs, fixed evaluation goals and its expert."""
 
+import importlib.util
+import os
+from pathlib import Path
+
 import gymnasium as gym
 
 from benchsuite.tasks.advice import Advice, Advisor, Expert
 from benchsuite.tasks.base import Task
+
+
+def _name_glfw_library() -> None:
+    """gymnasium's MuJoCo module imports glfw, which picks its library by starting one Python
+    per candidate file. A Ctrl-C to the process group while one starts prints that
+    interpreter's traceback. Naming the wheel's own X11 build skips the search (benchsuite
+    renders offscreen and never opens a window)."""
+    glfw = importlib.util.find_spec("glfw")
+    if glfw is None or not glfw.submodule_search_locations:
+        return
+    library = Path(glfw.submodule_search_locations[0]) / "x11" / "libglfw.so"
+    if library.is_file():
+        os.environ.setdefault("PYGLFW_LIBRARY", str(library))
+
+
+_name_glfw_library()  # before any task module imports Meta-World
 
 
 def make_env(task: str, seed: int = 0, horizon: int | None = None) -> gym.Env:
