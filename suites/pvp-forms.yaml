@@ -22,3 +22,7 @@ algorithms:
   # (with action_reg 1e-3) had learned it; so action_reg joined the grid
   pvp4real_bc1_reg: {algo: pvp, form: pvp4real, bc_coef: 1, action_reg: 0.001}
   pvp4real_bc20_reg: {algo: pvp, form: pvp4real, bc_coef: 20, action_reg: 0.001}
+  # stage 3: PVP4Real's published learner settings (BC weight 1, batch 1,024, learning starts
+  # 10), those of its MetaDrive results (docs/results.md), on the bench's tasks
+  pvp4real_bc1_b1024:
+    {algo: pvp, form: pvp4real, bc_coef: 1, batch_size: 1024, learning_starts: 10}

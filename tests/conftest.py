@@ -3,9 +3,11 @@
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 import torch
+import yaml
 
 from benchsuite.registry import TASKS
 
@@ -42,6 +44,15 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
         timeout=300,
         check=False,
     )
+
+
+def run_suite(folder: Path, text: str) -> Path:
+    """The results of the suite `text`, run into `folder` on one worker."""
+    suite = folder / "suite.yaml"
+    suite.write_text(text)
+    done = run_cli("run", str(suite), "--results", str(folder), "--workers", "1")
+    assert done.returncode == 0, done.stdout + done.stderr
+    return folder / yaml.safe_load(text)["name"]
 
 
 def flat(text: str) -> str:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import flat, run_cli
+from conftest import flat, run_cli, run_suite
 
 from benchsuite.saved import evaluate_saved
 
@@ -28,11 +28,8 @@ algorithms:
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory) -> list[Path]:
-    folder = tmp_path_factory.mktemp("evaluate")
-    (folder / "e.yaml").write_text(SUITE)
-    done = run_cli("run", str(folder / "e.yaml"), "--results", str(folder), "--workers", "1")
-    assert done.returncode == 0, done.stdout + done.stderr
-    return sorted(path for path in (folder / "e").iterdir() if path.is_dir())
+    results = run_suite(tmp_path_factory.mktemp("evaluate"), SUITE)
+    return sorted(path for path in results.iterdir() if path.is_dir())
 
 
 def test_a_saved_policy_gets_its_runs_final_evaluation(runs):

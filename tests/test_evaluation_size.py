@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import flat, run_cli
+from conftest import flat, run_cli, run_suite
 
 from benchsuite.verdicts.evaluation_size import (
     VarianceSplit,
@@ -103,11 +103,7 @@ algorithms:
 
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):
-    root = tmp_path_factory.mktemp("sizes")
-    (root / "sizes.yaml").write_text(SUITE)
-    done = run_cli("run", str(root / "sizes.yaml"), "--results", str(root), "--workers", "1")
-    assert done.returncode == 0, done.stdout + done.stderr
-    return root / "sizes"
+    return run_suite(tmp_path_factory.mktemp("sizes"), SUITE)
 
 
 def test_the_command_splits_the_pairs_differences_from_the_policies_it_plays(folder):
