@@ -12,11 +12,14 @@ interval (Student t on the rounds' log ratios), and flags rounds that disagree b
 The breakdown: PVP's measured steps split by the session's timers (updates, env, human, the
 rest), and one update's cost split into its matrix products and the rest. The matrix products
 of a few updates are recorded (shapes and strides of every mm / addmm / bmm / baddbmm, forward
-and backward) and run again alone: their time is the GEMM share of an update, their counted
-FLOPs over that time the machine's matmul rate on these shapes, measured in the same run. The
-limit is the env-steps/s that an update of GEMMs alone would allow with the measured env and
-human costs: 1 / (GEMM per update + env + human per step). Then the trained PVP's update is
-timed in float32 and with `precision: bfloat16`, alternating.
+and backward) and timed where they run. They are then run again alone: their time is the GEMM
+share of an update, their counted FLOPs over that time the machine's matmul rate on these
+shapes, measured in the same run. Run once more with contiguous operands of the same sizes,
+they give a plain sgemm's rate on the update's shapes, against which the update's own rate is
+read (`gemm_share_of_plain`). The limit is the env-steps/s that an update of GEMMs alone
+would allow with the measured env and human costs: 1 / (GEMM per update + env + human per
+step). Then the trained PVP's update is timed in float32 and with `precision: bfloat16`,
+alternating.
 
 Last, what seeds trained in lockstep (one process, their networks stacked) could buy at most:
 an update of the same networks at batch 2 costs what does not grow with the batch (dispatch,
@@ -53,16 +56,22 @@ GEMMS = {
 
 
 class GemmRecorder(TorchDispatchMode):
-    """Records every matrix product run under it: (op, args as (shape, stride) or value)."""
+    """Records every matrix product run under it: (op, args as (shape, stride) or value), and
+    the seconds the products took there (`seconds`)."""
 
     def __init__(self):
         super().__init__()
         self.calls: list[tuple] = []
+        self.seconds = 0.0
 
     def __torch_dispatch__(self, func, types, args=(), kwargs=None):
-        if func in GEMMS:
-            self.calls.append((func, _layouts(args), dict(kwargs or {})))
-        return func(*args, **(kwargs or {}))
+        if func not in GEMMS:
+            return func(*args, **(kwargs or {}))
+        self.calls.append((func, _layouts(args), dict(kwargs or {})))
+        start = time.perf_counter()
+        out = func(*args, **(kwargs or {}))
+        self.seconds += time.perf_counter() - start
+        return out
 
 
 def _layouts(args) -> tuple:
@@ -92,6 +101,19 @@ def replay_seconds(calls: list[tuple], repeats: int = 20) -> float:
     return best
 
 
+def contiguous(calls: list[tuple]) -> list[tuple]:
+    """The same products with contiguous matrix operands of the same sizes (a bias is left as
+    recorded)."""
+    plain = []
+    for func, layouts, kwargs in calls:
+        layouts = list(layouts)
+        for i in GEMMS[func]:
+            shape = layouts[i][0]
+            layouts[i] = (shape, torch.empty(shape).stride())
+        plain.append((func, tuple(layouts), kwargs))
+    return plain
+
+
 def _operand(layout, generator):
     """A recorded operand: random values laid out as recorded (an expanded operand has stride
     0) for a tensor's (shape, stride), anything else as it was."""
@@ -104,17 +126,24 @@ def _operand(layout, generator):
 
 def update_gemms(algo: PVP, updates: int) -> dict:
     """The matrix products of `updates` more updates of a trained PVP, per update: seconds
-    alone, FLOPs, and the rate."""
+    alone, FLOPs, and the rates in the update, alone and with contiguous operands."""
     recorder = GemmRecorder()
     with recorder:
         for _ in range(updates):
             algo.update(1.0)
-    seconds = replay_seconds(recorder.calls) / updates
+    repeats = max(1, 80 // updates)
+    seconds = replay_seconds(recorder.calls, repeats) / updates
+    plain_seconds = replay_seconds(contiguous(recorder.calls), repeats) / updates
     flops = sum(gemm_flops(func, layouts) for func, layouts, _ in recorder.calls) / updates
+    in_update = flops / (recorder.seconds / updates) / 1e9
+    plain = flops / plain_seconds / 1e9
     return {
         "gemm_ms": 1e3 * seconds,
         "gemm_mflop": flops / 1e6,
         "gemm_gflops": flops / seconds / 1e9,
+        "gemm_in_update_gflops": in_update,
+        "gemm_plain_gflops": plain,
+        "gemm_share_of_plain": in_update / plain,
     }
 
 
@@ -184,7 +213,7 @@ def pvp_window(task: Task, warmup: int, steps: int, seed: int) -> dict:
         "env_ms": 1e3 * parts["env"] / steps,
         "human_ms": 1e3 * parts["human"] / steps,
         "other_ms": 1e3 * (seconds - sum(parts.values())) / steps,
-        **update_gemms(algo, 2 * algo.config.policy_delay),
+        **update_gemms(algo, 10 * algo.config.policy_delay),
         **precision_ms(algo),
         "update_floor_ms": floor_ms(algo),
     }
@@ -225,6 +254,9 @@ BREAKDOWN = (
     "update_other_ms",
     "gemm_mflop",
     "gemm_gflops",
+    "gemm_in_update_gflops",
+    "gemm_plain_gflops",
+    "gemm_share_of_plain",
     "env_ms",
     "human_ms",
     "other_ms",

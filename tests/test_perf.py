@@ -9,7 +9,7 @@ import torch
 from conftest import run_cli
 from scipy import stats
 
-from benchsuite.perf import GemmRecorder, gemm_flops, replay_seconds, round_ratios
+from benchsuite.perf import GemmRecorder, contiguous, gemm_flops, replay_seconds, round_ratios
 
 
 def test_the_recorder_counts_the_flops_of_every_matrix_product_forward_and_backward():
@@ -27,6 +27,18 @@ def test_the_recorder_counts_the_flops_of_every_matrix_product_forward_and_backw
     assert flops[:2] == [2 * 128 * 39 * 256, 2 * 2 * 128 * 256 * 8]
     assert sum(flops) == 3 * forward
     assert replay_seconds(recorder.calls, repeats=2) > 0
+    assert recorder.seconds > 0  # the products' own time where they ran
+    # the backward's transposed operands, made contiguous: the same products and FLOPs
+    assert any(not _is_contiguous(layouts) for func, layouts, _ in recorder.calls)
+    plain = contiguous(recorder.calls)
+    assert all(_is_contiguous(layouts) for _, layouts, _ in plain)
+    assert [gemm_flops(func, layouts) for func, layouts, _ in plain] == flops
+    assert replay_seconds(plain, repeats=2) > 0
+
+
+def _is_contiguous(layouts) -> bool:
+    matrices = [layout for layout in layouts if isinstance(layout, tuple) and len(layout) == 2]
+    return all(stride == torch.empty(shape).stride() for shape, stride in matrices[-2:])
 
 
 def test_the_ratio_of_paired_rounds_has_its_spread_an_interval_and_a_warning():
@@ -56,6 +68,11 @@ def test_perf_prints_the_breakdown_and_writes_the_limit(tmp_path):
     perf = json.loads(out.read_text())
     assert perf["gemm_ms"] + perf["update_other_ms"] == pytest.approx(perf["update_ms"])
     assert 0 < perf["gemm_ms"] < perf["update_ms"]
+    assert perf["gemm_in_update_gflops"] > 0 and perf["gemm_plain_gflops"] > 0
+    assert perf["gemm_share_of_plain"] == pytest.approx(
+        perf["gemm_in_update_gflops"] / perf["gemm_plain_gflops"], rel=0.05
+    )
+    assert "a plain sgemm of their shapes" in text
     assert perf["limit_steps_per_s"] > perf["pvp_steps_per_s"]
     assert perf["bfloat16_speedup"] == pytest.approx(
         perf["update_float32_ms"] / perf["update_bfloat16_ms"]

@@ -381,6 +381,12 @@ def cmd_perf(args: argparse.Namespace) -> int:
         highlight=False,
     )
     console.print(
+        f"its GEMMs in the update {result['gemm_in_update_gflops']:.0f} GFLOPS, a plain sgemm "
+        f"of their shapes {result['gemm_plain_gflops']:.0f} GFLOPS: "
+        f"[bold]{result['gemm_share_of_plain']:.2f}[/] of it",
+        highlight=False,
+    )
+    console.print(
         f"limit (GEMM + env + human): {result['limit_steps_per_s']:.0f} env-steps/s; pvp at "
         f"[bold]{result['fraction_of_limit']:.2f}[/] of it"
     )
