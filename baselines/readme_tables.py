@@ -18,6 +18,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SOURCE = re.compile(r"<!-- from (\S+): (.+?) -->")
 REPORTS = {
     "baselines/bench": [],
+    "baselines/bench-fresh-seeds": [],
     "baselines/task-pilot": [],
     "baselines/paper-replication": ["--vs", "pvp"],
     "baselines/metadrive": ["--vs", "pvp"],

@@ -13,12 +13,14 @@ from benchsuite.tasks.base import Task
 def _name_glfw_library() -> None:
     """gymnasium's MuJoCo module imports glfw, which picks its library by starting one Python
     per candidate file. A Ctrl-C to the process group while one starts prints that
-    interpreter's traceback. Naming the wheel's own X11 build skips the search (benchsuite
-    renders offscreen and never opens a window)."""
+    interpreter's traceback. Naming the wheel's own build, as glfw would pick it (X11, or
+    Wayland in a Wayland session), skips the search."""
     glfw = importlib.util.find_spec("glfw")
     if glfw is None or not glfw.submodule_search_locations:
         return
-    library = Path(glfw.submodule_search_locations[0]) / "x11" / "libglfw.so"
+    variant = os.environ.get("PYGLFW_LIBRARY_VARIANT", os.environ.get("XDG_SESSION_TYPE", ""))
+    folder = "wayland" if variant.lower() == "wayland" else "x11"
+    library = Path(glfw.submodule_search_locations[0]) / folder / "libglfw.so"
     if library.is_file():
         os.environ.setdefault("PYGLFW_LIBRARY", str(library))
 
