@@ -369,7 +369,7 @@ def cmd_perf(args: argparse.Namespace) -> int:
     )
     if result["rounds_disagree"]:
         errors.print(
-            "warning: the rounds' ratios differ by more than 10%: the machine was not quiet; "
+            "warning: the rounds' ratios differ by more than 10%: the machine's speed drifted; "
             "time again with nothing else running, or with more --rounds",
             highlight=False,
         )
