@@ -135,15 +135,12 @@ def update_gemms(algo: PVP, updates: int) -> dict:
     seconds = replay_seconds(recorder.calls, repeats) / updates
     plain_seconds = replay_seconds(contiguous(recorder.calls), repeats) / updates
     flops = sum(gemm_flops(func, layouts) for func, layouts, _ in recorder.calls) / updates
-    in_update = flops / (recorder.seconds / updates) / 1e9
-    plain = flops / plain_seconds / 1e9
     return {
         "gemm_ms": 1e3 * seconds,
         "gemm_mflop": flops / 1e6,
         "gemm_gflops": flops / seconds / 1e9,
-        "gemm_in_update_gflops": in_update,
-        "gemm_plain_gflops": plain,
-        "gemm_share_of_plain": in_update / plain,
+        "gemm_in_update_gflops": flops / recorder.seconds * updates / 1e9,
+        "gemm_plain_gflops": flops / plain_seconds / 1e9,
     }
 
 
@@ -256,7 +253,6 @@ BREAKDOWN = (
     "gemm_gflops",
     "gemm_in_update_gflops",
     "gemm_plain_gflops",
-    "gemm_share_of_plain",
     "env_ms",
     "human_ms",
     "other_ms",
@@ -336,4 +332,5 @@ def compare(
         **breakdown,
         "fraction_of_limit": float(np.mean(pvp)) / breakdown["limit_steps_per_s"],
         "bfloat16_speedup": breakdown["update_float32_ms"] / breakdown["update_bfloat16_ms"],
+        "gemm_share_of_plain": breakdown["gemm_in_update_gflops"] / breakdown["gemm_plain_gflops"],
     }

@@ -7,8 +7,8 @@ description: >-
   PVP4Real's checkpoint (0.136 steering, 0.458 throttle), so it judges and draws as
   tolerantly; its Gaussian is centred on the expert's raw mean, as the authors' driver's.
   The final evaluation plays 50 scenarios, where the curve's points play 10
-  (docs/suites.md, "The final evaluation's size"). Its learner settings: PVP4Real's form, BC weight 1.0, batch 1,024, learning
-  starts 10. The three methods its scripts run with that driver: PVP4Real, HG-DAgger (the
+  (docs/suites.md, "The final evaluation's size"). Its learner settings: PVP4Real's form,
+  BC weight 1.0, batch 1,024, learning starts 10. The three methods its scripts run with that driver: PVP4Real, HG-DAgger (the
   masked BC term alone, the driver in the loop) and BC (the driver in control throughout,
   12,500 BC steps at PVP4Real's batch and step size). The authors' expert is one --set away:
   humans.pvp4real_driver.expert={checkpoint: PATH}. Needs the metadrive extra.

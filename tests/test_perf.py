@@ -70,7 +70,7 @@ def test_perf_prints_the_breakdown_and_writes_the_limit(tmp_path):
     assert 0 < perf["gemm_ms"] < perf["update_ms"]
     assert perf["gemm_in_update_gflops"] > 0 and perf["gemm_plain_gflops"] > 0
     assert perf["gemm_share_of_plain"] == pytest.approx(
-        perf["gemm_in_update_gflops"] / perf["gemm_plain_gflops"], rel=0.05
+        perf["gemm_in_update_gflops"] / perf["gemm_plain_gflops"]
     )
     assert "a plain sgemm of their shapes" in text
     assert perf["limit_steps_per_s"] > perf["pvp_steps_per_s"]

@@ -309,3 +309,35 @@ def test_a_labelled_reference_stands_beside_that_algorithm_only(tmp_path):
         "pvp / imperfect",
         "pvp_2to1 / imperfect",
     ]
+
+
+def test_the_run_time_is_split_by_part_per_algorithm_and_over_all(results):
+    folder, table = results
+    plain = report_json(str(folder))
+    assert plain["time_split"] == []  # no run has time_s: no split, and no section
+    for (algorithm, _, seed), summary in table.items():
+        # pvp: 6 s of updates and 4 of evaluation a run; bc: 1 and 1; one bc seed untimed
+        parts = (
+            {"updates": 6.0, "evaluation": 4.0}
+            if algorithm == "pvp"
+            else {"updates": 1.0, "evaluation": 1.0}
+        )
+        if algorithm == "bc" and seed == 0:
+            continue
+        summary["time_s"] = parts
+        (folder / summary["run_id"] / "summary.json").write_text(json.dumps(summary))
+    split = {entry["algorithm"]: entry for entry in report_json(str(folder))["time_split"]}
+    pvp_runs, bc_runs = len(TASKS) * len(SEEDS), len(TASKS) * (len(SEEDS) - 1)
+    assert (split["pvp"]["runs"], split["bc"]["runs"]) == (
+        pvp_runs,
+        bc_runs,
+    )  # the failed run too is out
+    assert split["pvp"]["seconds"] == pytest.approx(10.0 * pvp_runs)
+    assert split["pvp"]["parts"] == pytest.approx({"updates": 0.6, "evaluation": 0.4})
+    total = 10.0 * pvp_runs + 2.0 * bc_runs
+    assert split["bc"]["share_of_all"] == pytest.approx(2.0 * bc_runs / total)
+    assert run_cli("report", str(folder), "--no-plots").returncode == 0
+    text = (folder / "report" / "report.md").read_text()
+    updates = (6.0 * pvp_runs + 1.0 * bc_runs) / total
+    assert "## Where the run time went" in text
+    assert f"| all | {pvp_runs + bc_runs} | {total:,.0f} | 1.00 | {updates:.2f} |" in text

@@ -15,7 +15,7 @@ from benchsuite.cli.flags import (
     probability,
     set_flag,
 )
-from benchsuite.cli.render import console
+from benchsuite.cli.render import console, errors
 from benchsuite.errors import BadInput
 
 
@@ -45,7 +45,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     )
     report, out, plots = written.report, written.out, written.plots
     if out != results / "report" and not args.out:
-        console.print(f"{results} is committed: the report goes to {out} (--out chooses)")
+        # stderr: --format json, csv and markdown keep stdout for the report alone
+        errors.print(f"{results} is committed: the report goes to {out} (--out chooses)")
     if args.format == "markdown":
         print(written.markdown, end="")
     elif args.format == "csv":

@@ -1,6 +1,7 @@
 """A report of a results folder as data (report.json, `--format json`) and as report.md: the
 leaderboard, the paired comparisons and their verdicts, the per-task table, the human's share
-of the steps early and late in training, the rounds of seeds, and the plots."""
+of the steps early and late in training, where the run time went, the rounds of seeds, and the
+plots."""
 
 import math
 import subprocess
@@ -18,6 +19,7 @@ from benchsuite.report.leaderboard import (
     per_task,
     ranking_by_human,
     shown_columns,
+    time_split,
 )
 from benchsuite.report.runs import Run
 
@@ -50,6 +52,7 @@ def build_report(
         "correction": correction,
         "per_task": per_task(summaries),
         "human_share": human_share(summaries),
+        "time_split": time_split(summaries),
         "return_to_first_success": any(
             run.spec.budget.eval_until_success for run in runs if run.spec
         ),
@@ -279,6 +282,8 @@ def to_markdown(report: dict, plots: list[str]) -> str:
             "over the seeds (each seed in seed order).\n\n"
         )
         text += _task_table(report["human_share"], _share_cell)
+    if report.get("time_split"):
+        text += "\n## Where the run time went\n\n" + _time_table(report["time_split"])
     text += "\n" + "".join(f"![{Path(p).stem}]({p})\n" for p in plots)
     return text
 
@@ -379,6 +384,30 @@ def _task_table(entries: list[dict], cell) -> str:
         for name in names
     ]
     return _table(["algorithm", *tasks], lines)
+
+
+def _time_table(entries: list[dict]) -> str:
+    """The finished runs' wall time per algorithm (and human): seconds, share of the whole,
+    and each part's share of the algorithm's own, then all of them together."""
+    parts = list(dict.fromkeys(part for entry in entries for part in entry["parts"]))
+    total = sum(entry["seconds"] for entry in entries)
+    lines = [
+        [
+            _row_name(entry),
+            str(entry["runs"]),
+            f"{entry['seconds']:,.0f}",
+            f"{entry['share_of_all']:.2f}",
+            *(f"{entry['parts'].get(part, 0.0):.2f}" for part in parts),
+        ]
+        for entry in entries
+    ]
+    overall = [
+        sum(entry["parts"].get(part, 0.0) * entry["seconds"] for entry in entries) / total
+        for part in parts
+    ]
+    runs = sum(entry["runs"] for entry in entries)
+    lines.append(["all", str(runs), f"{total:,.0f}", "1.00", *(f"{s:.2f}" for s in overall)])
+    return _table(["algorithm", "runs", "run time (s)", "share of all", *parts], lines)
 
 
 def _table(header: list[str], lines: list[list[str]]) -> str:

@@ -190,6 +190,36 @@ def human_share(summaries: list[RunSummary]) -> list[dict]:
     return entries
 
 
+def time_split(summaries: list[RunSummary]) -> list[dict]:
+    """Per (algorithm, human): its finished runs' wall time, its share of all of them, and its
+    split by part (summary.json's `time_s`; older runs without it are left out)."""
+    timed = {
+        key: [run.time_s for run in runs if run.status == "done" and run.time_s]
+        for key, runs in sorted(_groups(summaries).items(), key=_group_order)
+    }
+    total = sum(sum(parts.values()) for runs in timed.values() for parts in runs)
+    entries = []
+    for (algorithm, human), runs in timed.items():
+        if not runs:
+            continue
+        seconds: dict[str, float] = defaultdict(float)
+        for parts in runs:
+            for part, value in parts.items():
+                seconds[part] += value
+        wall = sum(seconds.values())
+        entries.append(
+            {
+                "algorithm": algorithm,
+                "human": human,
+                "runs": len(runs),
+                "seconds": wall,
+                "share_of_all": wall / total,
+                "parts": {part: value / wall for part, value in seconds.items()},
+            }
+        )
+    return entries
+
+
 def _group_order(item) -> tuple:
     (algorithm, human), _ = item
     return algorithm, human or ""
