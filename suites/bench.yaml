@@ -1,10 +1,10 @@
 name: bench
 description: >-
-  What `make bench` runs: the PVP family's two published forms (PVP-TD3 and PVP_reweight at
-  the paper's 2:1) against behaviour cloning and HG-DAgger, on three Meta-World tasks of
+  What `make bench` runs: the PVP family's two published variants (PVP-TD3 and PVP_reweight
+  at the paper's 2:1) against behaviour cloning and HG-DAgger, on three Meta-World tasks of
   rising difficulty, five seeds, one slightly imperfect simulated human (epsilon 0.05, kappa
-  0.1), 10,000 env steps per run; it decides 2:1 against 1:1 and the best PVP form against
-  the best imitation learner.
+  0.1), 10,000 env steps per run; it decides 2:1 against 1:1 and the best PVP variant
+  against the best imitation learner.
 extends: base/pvp.yaml
 budget:
   # success is what it ranks: evaluation episodes end at their first success (the same

@@ -7,9 +7,9 @@ on (state, action) rows; they differ in which rows they gather and how each row 
   human effort. It refits after each `eval_every` chunk, so its curve shows success against
   human steps.
 - hg_dagger (Kelly et al., 2019): optional BC warm start on `initial_demo_steps`; then the
-  novice acts and the human gates it through SharedControl; only the human-controlled
-  (state, human action) pairs are aggregated, and the novice is refit on the aggregate every
-  `refit_every` env steps. Robot-controlled steps are never trained on. Refits are
+  agent acts and the human gates it through SharedControl; only the human-controlled
+  (state, human action) pairs are aggregated, and the agent is refit on the aggregate every
+  `refit_every` env steps. Agent-controlled steps are never trained on. Refits are
   incremental: the policy and its optimiser carry over, and a refit takes
   `updates_per_new_row` gradient steps per row that it trains on added since the last fit
   (none when none was added); the first fit, from scratch, takes `updates_per_fit`.
@@ -245,7 +245,7 @@ class BehaviourCloning(ImitationLearner):
 
 @ALGORITHMS.register
 class HGDAgger(ImitationLearner):
-    """HG-DAgger: the human gates the novice; BC on the aggregated human-controlled steps."""
+    """HG-DAgger: the human gates the agent; BC on the aggregated human-controlled steps."""
 
     Config = HGDAggerConfig
     config: HGDAggerConfig

@@ -305,7 +305,8 @@ def describe_references(comparisons: list[dict]) -> str:
     env_steps = sorted({step for comparison in comparisons for step in comparison["env_steps"]})
     header = [
         "code", "seeds", *(f"success at {step:,}" for step in env_steps), "final per seed",
-        "final [95% t]", "p", "in its interval", "psi", "withH",
+        "final [95% t]", "p", "in its interval", "psi (last interval)",
+        "success with the human (train)",
     ]  # fmt: skip
     lines = [
         _reference_row(row, comparison["env_steps"], env_steps)
@@ -320,9 +321,10 @@ def describe_references(comparisons: list[dict]) -> str:
         for row in comparison["rows"][:1]
     ]
     legend = (
-        "\nin its interval: the mean lies in the reference's interval; psi: the human's share "
-        "of the steps in the last interval; withH: the training episodes' success with the "
-        "human in the loop, last interval (mean over the seeds that recorded it). The "
+        "\nin its interval: the mean lies in the reference's interval; psi (last interval): "
+        "the intervention rate over the last interval's steps; success with the human "
+        "(train): the training episodes' success, the human in the loop, last interval (mean "
+        "over the seeds that recorded it). The "
         "smallest p the test can give is 2 / C(n + m, n)"
         + (f": {smallest[0]}" if smallest else "")
         + ".\n"
