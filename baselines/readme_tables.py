@@ -27,6 +27,7 @@ REPORTS = {
         *("--reference", "hg_dagger=baselines/external/pvp4real-hg-dagger"),
         *("--reference", "bc=baselines/external/pvp4real-bc"),
     ],
+    "baselines/metadrive-pvp4real": ["--suite", "suites/metadrive-pvp4real.yaml"],
     "baselines/metadrive-pvp4real-one-difference": [],
     "baselines/metadrive-pvp4real-authors-driver": [
         *("--reference", "pvp4real*=baselines/external/pvp4real"),
