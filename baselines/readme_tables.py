@@ -29,6 +29,7 @@ REPORTS = {
     ],
     "baselines/metadrive-pvp4real": ["--suite", "suites/metadrive-pvp4real.yaml"],
     "baselines/metadrive-pvp4real-one-difference": [],
+    "baselines/metadrive-driver-tolerance": [],
     "baselines/metadrive-pvp4real-authors-driver": [
         *("--reference", "pvp4real*=baselines/external/pvp4real"),
         *("--reference", "hg_dagger=baselines/external/pvp4real-hg-dagger"),
@@ -41,7 +42,13 @@ REPORTS = {
     "baselines/precision": [],
 }
 """Each committed results folder and the options its report/ is written with."""
-DOCUMENTS = ["README.md", "docs/results.md", "docs/algorithms.md", "docs/suites.md"]
+DOCUMENTS = [
+    "README.md",
+    "docs/results.md",
+    "docs/algorithms.md",
+    "docs/suites.md",
+    "docs/tasks.md",
+]
 """The files whose tables come from the reports."""
 
 
