@@ -1,7 +1,7 @@
 """`make perf`: training speed of PVP-TD3 against stock SB3 TD3, measured in one invocation,
 and where PVP's time goes.
 
-PVP-TD3 trains inside SharedControl with the default simulated human (its human share is
+PVP-TD3 trains inside SharedControl with the default simulated human (its intervention rate is
 reported); SB3's TD3 trains on the bare env with no callbacks. Both: [256, 256] networks,
 batch 128, one gradient step per env step, one torch thread, the same task and seed. Each
 measures `steps` env steps after `warmup` steps, evaluation excluded, in alternating rounds
@@ -179,7 +179,7 @@ LOCKSTEP_SEEDS = 10
 
 
 def pvp_window(task: Task, warmup: int, steps: int, seed: int) -> dict:
-    """PVP's measured steps: env-steps/s, the human's share of them, the cost per step of each
+    """PVP's measured steps: env-steps/s, the intervention rate, the cost per step of each
     part (ms), and the GEMM split of an update."""
     env = task.make_env(seed)
     algo = PVP(PVPConfig(), env.observation_space, env.action_space, seed)
@@ -205,7 +205,7 @@ def pvp_window(task: Task, warmup: int, steps: int, seed: int) -> dict:
         )
     window = {
         "steps_per_s": steps / seconds,
-        "human_share": (end.human_steps - start.human_steps) / steps,
+        "intervention_rate": (end.human_steps - start.human_steps) / steps,
         "update_ms": 1e3 * parts["updates"] / updates,
         "env_ms": 1e3 * parts["env"] / steps,
         "human_ms": 1e3 * parts["human"] / steps,
@@ -310,7 +310,7 @@ def compare(
         windows.append(pvp_window(task, warmup, steps, seed))
         progress(
             f"round {round_}: pvp {windows[-1]['steps_per_s']:.1f} env-steps/s "
-            f"(human share {windows[-1]['human_share']:.2f})"
+            f"(intervention rate {windows[-1]['intervention_rate']:.2f})"
         )
         sb3.append(sb3_td3_steps_per_s(task, warmup, steps, seed))
         progress(f"round {round_}: sb3 td3 {sb3[-1]:.1f} env-steps/s")
@@ -328,7 +328,7 @@ def compare(
         **round_ratios(pvp, sb3),
         "pvp_rounds": pvp,
         "sb3_td3_rounds": sb3,
-        "pvp_human_share": float(np.mean([w["human_share"] for w in windows])),
+        "pvp_intervention_rate": float(np.mean([w["intervention_rate"] for w in windows])),
         **breakdown,
         "fraction_of_limit": float(np.mean(pvp)) / breakdown["limit_steps_per_s"],
         "bfloat16_speedup": breakdown["update_float32_ms"] / breakdown["update_bfloat16_ms"],

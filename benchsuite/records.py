@@ -107,7 +107,7 @@ class CurvePoint(BaseModel):
     success: float  # the share of the evaluation episodes that succeeded
     mean_return: float = Field(alias="return")  # their mean return (the column `return`)
     human_steps: int | None  # human-controlled steps so far (None: no human in the loop)
-    intervention_rate: float | None  # human share of the steps since the previous point
+    intervention_rate: float | None  # psi since the previous point
     # (None: no human, or no step since the previous point)
     train_success: float | None = None  # the share of the training episodes ended since the
     # previous point that succeeded, the human in the loop where the run has one (None: none

@@ -236,7 +236,7 @@ class Session:
         if action is not None and not np.isfinite(action).all():
             raise TrainingDiverged(f"non-finite action {action} at env step {self.env_steps}")
         obs = self.obs
-        with self.timing("env"):  # the human's share is moved to "human" in `result`
+        with self.timing("env"):  # the human's time is moved to "human" in `result`
             next_obs, reward, terminated, truncated, info = self.env.step(action)
         self.env_steps += 1
         self._episode_steps += 1

@@ -164,7 +164,7 @@ def test_the_quality_figures_match_the_arrays(root):
     figures = quality(recording, task, agreement_tolerance=0.1, coverage_radius=0.2)
     takeover, ends = recording["takeover"], recording["episode_end"]
     assert figures["steps"] == 400 and figures["episodes"] == int(ends.sum())
-    assert figures["human_share"] == pytest.approx(takeover.mean())
+    assert figures["intervention_rate"] == pytest.approx(takeover.mean())
     assert figures["takeovers"] == int(recording["takeover_start"].sum())
     episodes = np.split(takeover, np.flatnonzero(ends)[:-1] + 1)
     lengths = [len(list(group)) for episode in episodes for flag, group in groupby(episode) if flag]

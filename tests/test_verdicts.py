@@ -405,7 +405,9 @@ def test_report_out_leaves_the_results_folder_byte_for_byte(tmp_path):
     assert _digest(folder) == before
     assert {"report.md", "report.json", "aggregates.png"} <= {p.name for p in out.iterdir()}
     report = json.loads((out / "report.json").read_text())
-    assert {"leaderboard", "per_task", "comparisons", "correction", "human_share"} <= set(report)
+    assert {"leaderboard", "per_task", "comparisons", "correction", "intervention_rate"} <= set(
+        report
+    )
     (entry,) = report["per_task"][:1]
     assert entry["seeds"] == [0, 1, 2] and entry["values"] == [0.9, 0.9, 0.9]
 

@@ -347,7 +347,8 @@ def cmd_perf(args: argparse.Namespace) -> int:
     for column in ("learner", "env-steps/s", "rounds"):
         table.add_column(column)
     table.add_row(
-        f"pvp (SharedControl, default human, human share {result['pvp_human_share']:.2f})",
+        "pvp (SharedControl, default human, intervention rate "
+        f"{result['pvp_intervention_rate']:.2f})",
         f"{result['pvp_steps_per_s']:.1f}",
         ", ".join(f"{r:.1f}" for r in result["pvp_rounds"]),
     )

@@ -1,7 +1,7 @@
 """Data-quality figures of a dataset of human interventions, from its arrays alone (pure
 functions; the intention rule and the expert are the dataset's human's and the task's):
 
-- human_share: share of steps in human control; takeovers: takeover starts;
+- intervention_rate: share of steps in human control (psi); takeovers: takeover starts;
 - takeover_length_mean / _median / _max: lengths of the runs of human-controlled steps;
 - human_violation_share: share of the human's actions that violate its intention rule C,
   judged again from the stored observations and actions (the dataset's measured epsilon);
@@ -82,7 +82,7 @@ def quality(
         "steps": len(dataset),
         "episodes": len(ends),
         "human_steps": int(takeover.sum()),
-        "human_share": float(takeover.mean()),
+        "intervention_rate": float(takeover.mean()),
         "takeovers": int(dataset["takeover_start"].sum()),
         "takeover_length_mean": mean(lengths),
         "takeover_length_median": float(np.median(lengths)) if len(lengths) else None,

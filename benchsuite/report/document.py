@@ -1,6 +1,6 @@
 """A report of a results folder as data (report.json, `--format json`) and as report.md: the
-leaderboard, the paired comparisons and their verdicts, the per-task table, the human's share
-of the steps early and late in training, where the run time went, the rounds of seeds, and the
+leaderboard, the paired comparisons and their verdicts, the per-task table, the intervention
+rate early and late in training, where the run time went, the rounds of seeds, and the
 plots."""
 
 import math
@@ -14,7 +14,7 @@ from benchsuite.report.leaderboard import (
     COLUMNS,
     compare_to_baseline,
     formatted,
-    human_share,
+    intervention_rate,
     leaderboard,
     per_task,
     ranking_by_human,
@@ -51,7 +51,7 @@ def build_report(
         "comparisons": entries,
         "correction": correction,
         "per_task": per_task(summaries),
-        "human_share": human_share(summaries),
+        "intervention_rate": intervention_rate(summaries),
         "time_split": time_split(summaries),
         "return_to_first_success": any(
             run.spec.budget.eval_until_success for run in runs if run.spec
@@ -276,12 +276,12 @@ def to_markdown(report: dict, plots: list[str]) -> str:
     text += "\n## Final success per task\n\n"
     text += "Mean over the seeds, and each seed's value in seed order.\n\n"
     text += _task_table(report["per_task"], _success_cell)
-    if report["human_share"]:
+    if report["intervention_rate"]:
         text += (
-            "\n## The human's share of the steps\n\nFirst fifth of training -> last fifth, mean "
-            "over the seeds (each seed in seed order).\n\n"
+            "\n## The intervention rate\n\nThe share of steps in human control, first fifth of "
+            "training -> last fifth, mean over the seeds (each seed in seed order).\n\n"
         )
-        text += _task_table(report["human_share"], _share_cell)
+        text += _task_table(report["intervention_rate"], _share_cell)
     if report.get("time_split"):
         text += "\n## Where the run time went\n\n" + _time_table(report["time_split"])
     text += "\n" + "".join(f"![{Path(p).stem}]({p})\n" for p in plots)

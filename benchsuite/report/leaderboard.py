@@ -1,7 +1,7 @@
 """The leaderboard of a results folder: one row per algorithm (and human, where a suite has
 several), ranked by the IQM of final success over runs x tasks with a 95% stratified
 bootstrap interval, beside the human effort and safety figures; the per-task table (each
-seed's value in seed order) and the human's share of the steps early and late in training."""
+seed's value in seed order) and the intervention rate early and late in training."""
 
 import re
 from collections import defaultdict
@@ -164,9 +164,10 @@ def per_task(summaries: list[RunSummary]) -> list[dict]:
     return entries
 
 
-def human_share(summaries: list[RunSummary]) -> list[dict]:
-    """Per (algorithm, human, task): the human's share of the steps in the first and the last
-    fifth of training, mean over the seeds and each seed's in seed order (runs with a human)."""
+def intervention_rate(summaries: list[RunSummary]) -> list[dict]:
+    """Per (algorithm, human, task): the intervention rate (the share of steps in human control)
+    in the first and the last fifth of training, mean over the seeds and each seed's in seed
+    order (runs with a human)."""
     entries = []
     for (algorithm, human), runs in sorted(_groups(summaries).items(), key=_group_order):
         done = [r for r in runs if r.status == "done" and r.intervention_rate_by_fifth]

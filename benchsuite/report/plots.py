@@ -10,7 +10,7 @@
   (BC's demonstrations) is drawn as its points and a dashed line to the end;
 - success_vs_human_steps.png: success against the human steps each run has had so far
   (online and dataset);
-- human_share.png: the human's share of steps between evaluation points;
+- intervention_rate.png: the share of steps in human control between evaluation points;
 - diagnostics.png: the train.csv columns each algorithm declares (`Algorithm.diagnostics`:
   PVP's Q of human and agent actions, its losses, the ratio in force), per task;
 - success_per_ratio.png: final success per fixed human:agent ratio, per task;
@@ -232,7 +232,7 @@ def success_vs_human_steps(canvas: Canvas) -> Path | None:
     return canvas.save(figure, "success_vs_human_steps.png", axes, human_runs)
 
 
-def human_share(canvas: Canvas) -> Path | None:
+def intervention_rate(canvas: Canvas) -> Path | None:
     online = [r for r in canvas.curved if (r.summary.intervention_rate or 0) > 0]
     if not online:
         return None
@@ -245,10 +245,10 @@ def human_share(canvas: Canvas) -> Path | None:
         ax.set(
             title=task,
             xlabel="env steps",
-            ylabel="human share of the steps since the last point",
+            ylabel="intervention rate since the last point",
             ylim=(-0.02, 1.02),
         )
-    return canvas.save(figure, "human_share.png", axes, online)
+    return canvas.save(figure, "intervention_rate.png", axes, online)
 
 
 def diagnostics(canvas: Canvas) -> Path | None:
@@ -368,7 +368,7 @@ FIGURES: tuple[Callable[[Canvas], Path | None], ...] = (
     return_curve,
     success_with_the_human,
     success_vs_human_steps,
-    human_share,
+    intervention_rate,
     diagnostics,
     success_per_ratio,
     human_noise,

@@ -97,7 +97,7 @@ class TeleopSession(Session):
                 "steps_left": self.budget.env_steps - steps,
                 "human_steps": self.human_steps,
                 "human_steps_left": self.human_steps_left,
-                "human_share": self.human_steps / steps if steps else 0.0,
+                "intervention_rate": self.human_steps / steps if steps else 0.0,
                 "takeovers": self.takeovers,
                 "episodes": len(self.episodes),
                 "successes": successes,

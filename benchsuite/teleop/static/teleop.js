@@ -126,7 +126,7 @@
     show("steps_left", s.steps_left);
     show("env_steps", s.env_steps);
     show("takeovers", s.takeovers);
-    show("human_share", (100 * (s.human_share || 0)).toFixed(1) + " %");
+    show("intervention_rate", (100 * (s.intervention_rate || 0)).toFixed(1) + " %");
     show("episodes", s.episodes + " (" + s.successes + ")");
     show("eval_success", s.eval_success === null || s.eval_success === undefined ? "-" : s.eval_success.toFixed(2));
     show("agent_violation", s.agent_violation ? "off course" : "on course");
