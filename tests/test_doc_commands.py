@@ -51,14 +51,17 @@ def doc_commands() -> list[tuple[str, str]]:
     return found
 
 
+COMMANDS = doc_commands()
+
+
 def test_the_docs_show_run_commands():
-    assert len(doc_commands()) >= 10
+    assert len(COMMANDS) >= 10
 
 
 @pytest.mark.parametrize(
     ("document", "command"),
-    doc_commands(),
-    ids=[f"{document}:{number}" for number, (document, _) in enumerate(doc_commands())],
+    COMMANDS,
+    ids=[f"{document}:{number}" for number, (document, _) in enumerate(COMMANDS)],
 )
 def test_a_documented_run_command_plans(document, command, tmp_path, capsys):
     argv = shlex.split(command)[1:]
