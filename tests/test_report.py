@@ -341,3 +341,10 @@ def test_the_run_time_is_split_by_part_per_algorithm_and_over_all(results):
     updates = (6.0 * pvp_runs + 1.0 * bc_runs) / total
     assert "## Where the run time went" in text
     assert f"| all | {pvp_runs + bc_runs} | {total:,.0f} | 1.00 | {updates:.2f} |" in text
+
+
+def test_each_seeds_success_shows_the_decimals_its_evaluation_has():
+    from benchsuite.report.document import seed_values
+
+    assert seed_values([0.3, 0.7000000000000001, 1.0]) == "0.3, 0.7, 1.0"  # 10 episodes
+    assert seed_values([0.32, 0.3, 0.4]) == "0.32, 0.30, 0.40"  # 50: 0.32 is not 0.3

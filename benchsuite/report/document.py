@@ -342,7 +342,7 @@ def _reference_row(row: dict, its_steps: list[int], env_steps: list[int]) -> lis
         row["name"],
         ", ".join(map(str, row["seeds"])),
         *("-" if at.get(step) is None else f"{at[step]:.2f}" for step in env_steps),
-        ", ".join(f"{value:.1f}" for value in row["final"]),
+        seed_values(row["final"]),
         f"{row['final_mean']:.2f}{interval}",
         "-" if p_value is None else f"{p_value:.2f}",
         {None: "-", True: "yes", False: "no"}[row.get("within")],
@@ -361,9 +361,15 @@ def _row_name(entry: dict) -> str:
     return entry["algorithm"] + (f" / {entry['human']}" if entry["human"] else "")
 
 
+def seed_values(values: Sequence[float]) -> str:
+    """Each seed's success, to one decimal where all are tenths (10 episodes), else to two
+    (0.32 of 50 episodes must not read 0.3)."""
+    decimals = 1 if all(math.isclose(value * 10, round(value * 10)) for value in values) else 2
+    return ", ".join(f"{value:.{decimals}f}" for value in values)
+
+
 def _success_cell(entry: dict) -> str:
-    values = ", ".join(f"{value:.1f}" for value in entry["values"])
-    return f"{entry['mean']:.2f} ({values})"
+    return f"{entry['mean']:.2f} ({seed_values(entry['values'])})"
 
 
 def _share_cell(entry: dict) -> str:
