@@ -9,7 +9,7 @@ description: >-
   fewest that can decide three comparisons. The final evaluation plays 50 scenarios, as
   metadrive-pvp4real.yaml's. Every learner, the collecting one too, computes its products in
   bfloat16: a run then takes about a third of float32's time, and on MetaDrive the two could
-  not be told apart at 3 seeds (docs/algorithms.md, "Speed"). About 21 minutes a run, two at
+  not be told apart at 3 seeds (docs/algorithms.md, "Speed"). About 19 minutes a run, two at
   once on 2 cores: some 5 hours. Needs the metadrive extra.
 seeds: 7
 budget:
