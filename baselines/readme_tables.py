@@ -21,6 +21,7 @@ REPORTS = {
     "baselines/bench-fresh-seeds": [],
     "baselines/task-pilot": [],
     "baselines/paper-replication": ["--vs", "pvp"],
+    "baselines/metadrive-replication": ["--vs", "pvp"],
     "baselines/metadrive": ["--vs", "pvp"],
     "baselines/metadrive-pvp4real-checkpoint": [
         *("--reference", "pvp4real=baselines/external/pvp4real"),
