@@ -311,6 +311,72 @@ def test_a_labelled_reference_stands_beside_that_algorithm_only(tmp_path):
     ]
 
 
+def test_reference_episodes_add_each_labels_kept_evaluation_beside_the_reference(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    results = tmp_path / "metadrive"
+    shutil.copytree(Path(__file__).resolve().parents[1] / "baselines" / "metadrive", results)
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "README.md").write_text("# Their PVP\n")
+    for seed in (0, 1, 2):
+        (theirs / f"seed{seed}.csv").write_text(f"env_steps,success\n25000,0.{7 + seed}\n")
+    # pvp's seeds keep 20 goals; the first 12 count, 3, 6 and 9 of them successes
+    for seed, run in enumerate(sorted(results.glob("*.pvp.imperfect.*"))):
+        successes = [index < 3 * (seed + 1) for index in range(12)] + [True] * 8
+        record = {"goals": "fixed", "episodes": 20, "seconds": 1.0,
+                  "per_episode": [{"success": s} for s in successes]}  # fmt: skip
+        (run / "evaluate-20.json").write_text(json.dumps(record))
+    args = ("report", str(results), "--no-plots", "--reference", f"pvp={theirs}")
+    done = run_cli(*args, "--reference-episodes", "12", "--out", str(tmp_path / "out"))
+    assert done.returncode == 0, done.stderr
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    curve, kept = report["references"][0]["rows"]
+    assert kept["name"] == "pvp / imperfect, first 12 goals"
+    assert kept["final"] == pytest.approx([0.25, 0.5, 0.75]) and kept["seeds"] == [0, 1, 2]
+    assert kept["success_at"] == [None] and kept["train_success"] is None
+    assert kept["p_value"] == pytest.approx(0.2)  # 4 of the 20 splits lie as far apart
+    assert kept["within"] is False and curve["name"] == "pvp / imperfect"
+    assert '"first 12 goals" is the runs above it' in (tmp_path / "out" / "report.md").read_text()
+    # more goals than any run kept: a clear error naming the run and how to keep one
+    longer = run_cli(*args, "--reference-episodes", "30", "--out", str(tmp_path / "x"))
+    assert longer.returncode == 2 and "no kept evaluation of 30 fixed goals" in longer.stderr
+    assert "Traceback" not in longer.stderr
+    alone = run_cli("report", str(results), "--reference-episodes", "12")
+    assert alone.returncode == 2 and "give one too" in alone.stderr
+
+
+def test_a_reference_gets_a_row_per_task_where_the_runs_span_several(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    from benchsuite.report.make import make_report
+
+    results = tmp_path / "metadrive"
+    shutil.copytree(Path(__file__).resolve().parents[1] / "baselines" / "metadrive", results)
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "README.md").write_text("# Their PVP\n")
+    (theirs / "seed0.csv").write_text("env_steps,success\n25000,0.8\n")
+    for run in results.glob("*.pvp.imperfect.*"):  # pvp's runs again, as if on another task
+        copy = results / run.name.replace("metadrive-safe-v0", "metadrive-safe-lidar-v0")
+        shutil.copytree(run, copy)
+        for name in ("summary.json", "spec.yaml"):
+            path = copy / name
+            path.write_text(
+                path.read_text().replace("metadrive-safe-v0", "metadrive-safe-lidar-v0")
+            )
+    (comparison,) = make_report(
+        results, out=tmp_path / "out", plots=False, references=[("pvp", theirs)]
+    ).report["references"]
+    names = [row["name"] for row in comparison["rows"]]
+    assert names == [
+        "pvp / imperfect on metadrive-safe-lidar-v0",
+        "pvp / imperfect on metadrive-safe-v0",
+    ]
+
+
 def test_the_run_time_is_split_by_part_per_algorithm_and_over_all(results):
     folder, table = results
     plain = report_json(str(folder))

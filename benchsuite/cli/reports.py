@@ -26,6 +26,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise BadInput("--suite and --latest choose the runs two ways: give one of them")
     if args.set and not args.suite:
         raise BadInput("--set overrides a value of --suite FILE: give the suite too")
+    if args.reference_episodes and not args.reference:
+        raise BadInput("--reference-episodes sets rows beside a --reference: give one too")
     suite = None
     if args.suite:
         from benchsuite.config import load_suite
@@ -41,6 +43,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         Path(args.out) if args.out else None,
         plots=not args.no_plots,
         references=[_reference(value) for value in args.reference or []],
+        reference_episodes=args.reference_episodes,
         drawing=console.status,
     )
     report, out, plots = written.report, written.out, written.plots
@@ -103,6 +106,14 @@ def add_report(commands) -> None:
         help="another code's runs of the experiment (README.md and seedN.csv curves): its "
         "curve and final success beside ALGO's (a pattern such as 'pvp4real*' matches several; "
         "default: every algorithm's), with an unpaired exact test (repeatable)",
+    )
+    report.add_argument(
+        "--reference-episodes",
+        metavar="N",
+        type=positive_int,
+        help="beside each --reference, also each algorithm's final success on its first N "
+        "fixed goals, from its runs' kept evaluations (RUN/evaluate-M.json, M >= N, as "
+        "`benchsuite evaluate RUN --episodes N --json` prints it)",
     )
     report.add_argument(
         "--out",

@@ -320,6 +320,14 @@ def describe_references(comparisons: list[dict]) -> str:
         for theirs in [len(comparison["reference"]["seeds"])]
         for row in comparison["rows"][:1]
     ]
+    episodes = comparisons[0]["episodes"]  # one --reference-episodes for all
+    first_goals = (
+        f' A row ending "first {episodes} goals" is the runs above it on their first '
+        f"{episodes} fixed goals, from their kept evaluations (evaluate-N.json): a final "
+        "evaluation of more goals than the curve's last point."
+        if episodes
+        else ""
+    )
     legend = (
         "\nin its interval: the mean lies in the reference's interval; psi (last interval): "
         "the intervention rate over the last interval's steps; success with the human "
@@ -327,7 +335,9 @@ def describe_references(comparisons: list[dict]) -> str:
         "over the seeds that recorded it). The "
         "smallest p the test can give is 2 / C(n + m, n)"
         + (f": {smallest[0]}" if smallest else "")
-        + ".\n"
+        + "."
+        + first_goals
+        + "\n"
     )
     return text + _table(header, lines) + legend
 

@@ -36,13 +36,15 @@ def make_report(
     plots: bool = True,
     drawing: Callable[[str], AbstractContextManager] = lambda text: nullcontext(),
     references: Sequence[tuple[str | None, Path]] = (),
+    reference_episodes: int | None = None,
 ) -> Written:
     """The report of the runs in `results` (those `suite` plans, or the newest config of each
     label with `latest`), comparing every other algorithm with each of `vs` (default: the
     suite's decide:), a `baseline` folder's intervals beside, and other codes' runs of the
     experiment beside (`references`: (algorithm label or None for all, folder), see
-    report/reference.py); written to `out` (default: document.default_out). `drawing` wraps
-    the drawing of the plots (a progress display)."""
+    report/reference.py; with `reference_episodes`, each label's final success on that many
+    fixed goals too, from its kept evaluations); written to `out` (default:
+    document.default_out). `drawing` wraps the drawing of the plots (a progress display)."""
     runs, notes = choose_runs(results, suite, latest)
     rounds = read_rounds(results)
     algorithms = sorted({run.summary.algorithm_label for run in runs})
@@ -55,7 +57,7 @@ def make_report(
     )
     if references:
         report["references"] = [
-            compare_to_reference(read_reference(folder), runs, algorithm)
+            compare_to_reference(read_reference(folder), runs, algorithm, reference_episodes)
             for algorithm, folder in references
         ]
     out = out or default_out(results)

@@ -11,6 +11,10 @@ Each side's final success gets its mean and a 95% Student-t interval over its se
 sides are not paired (each code draws its own seeds), so their difference is tested by the
 exact permutation test of the two samples (scipy.stats.permutation_test, every split of the
 seeds), two-sided.
+
+With `episodes`, each label also gets a row of its final success on its first `episodes`
+fixed goals, from its runs' kept evaluations (RUN/evaluate-N.json, N >= episodes): more goals
+than the curve's final point played, against the same reference.
 """
 
 import csv
@@ -24,6 +28,7 @@ from scipy import stats
 
 from benchsuite.errors import BadInput
 from benchsuite.files import read_curve
+from benchsuite.report.evaluation_size import kept_evaluation
 from benchsuite.report.runs import Run
 
 SEED_FILE = re.compile(r"^seed(\d+)\.csv$")
@@ -81,11 +86,26 @@ def unpaired_p(x: np.ndarray, y: np.ndarray) -> float | None:
     return float(result.pvalue)
 
 
+def _final(name: str, seeds: list[int], final: np.ndarray, n_steps: int) -> dict:
+    """A row of final success alone: no curve points, no training figures."""
+    mean, low, high = mean_interval(final)
+    return {
+        "name": name,
+        "seeds": seeds,
+        "success_at": [None] * n_steps,
+        "final": final.tolist(),
+        "final_mean": mean,
+        "final_low": low,
+        "final_high": high,
+        "intervention_rate": None,
+        "train_success": None,
+    }
+
+
 def _side(name: str, curves: list[dict[str, np.ndarray]], seeds: list[int], steps) -> dict:
     """One row: the mean success at each of `steps` (None where a curve lacks it) and the
     final figures (each curve's last point)."""
     final = np.array([curve["success"][-1] for curve in curves])
-    mean, low, high = mean_interval(final)
 
     def at(curve: dict[str, np.ndarray], step: int) -> float | None:
         hits = np.flatnonzero(curve["env_steps"] == step)
@@ -102,23 +122,47 @@ def _side(name: str, curves: list[dict[str, np.ndarray]], seeds: list[int], step
         found = [value for value in values if value is not None]
         success_at.append(float(np.mean(found)) if len(found) == len(values) else None)
     return {
-        "name": name,
-        "seeds": seeds,
+        **_final(name, seeds, final, len(steps)),
         "success_at": success_at,
-        "final": final.tolist(),
-        "final_mean": mean,
-        "final_low": low,
-        "final_high": high,
         "intervention_rate": last("intervention_rate"),
         "train_success": last("train_success"),
     }
 
 
-def compare_to_reference(reference: dict, runs: list[Run], algorithm: str | None = None) -> dict:
+def _kept_final(runs: list[Run], episodes: int) -> np.ndarray:
+    """Each run's success on its first `episodes` fixed goals, from its kept evaluation."""
+    final = []
+    for run in runs:
+        kept = kept_evaluation(run, episodes)
+        if kept is None:
+            raise BadInput(
+                f"{run.path}: no kept evaluation of {episodes} fixed goals (evaluate-N.json, "
+                f"N >= {episodes}); `benchsuite evaluate RUN --episodes {episodes} --json > "
+                f"RUN/evaluate-{episodes}.json` keeps one"
+            )
+        final.append(np.mean([episode["success"] for episode in kept["per_episode"]]))
+    return np.array(final)
+
+
+def _against(row: dict, theirs: dict) -> dict:
+    """The row with the exact unpaired p of its final success against the reference's, and
+    whether its mean lies in the reference's interval."""
+    low, high = theirs["final_low"], theirs["final_high"]
+    return {
+        **row,
+        "p_value": unpaired_p(np.array(row["final"]), np.array(theirs["final"])),
+        "within": None if low is None else bool(low <= row["final_mean"] <= high),
+    }
+
+
+def compare_to_reference(
+    reference: dict, runs: list[Run], algorithm: str | None = None, episodes: int | None = None
+) -> dict:
     """The reference's row and one per label of the finished runs (of the labels that the
-    pattern `algorithm` matches, when given), each with the exact unpaired p of its final
-    success against the reference's, and whether its mean lies in the reference's
-    interval."""
+    pattern `algorithm` matches, when given; per task, where they span several), each with
+    the exact unpaired p of its final success against the reference's, and whether its mean
+    lies in the reference's interval; with `episodes`, a second row per label of its final
+    success on that many fixed goals, from its runs' kept evaluations."""
     seeds = sorted(reference["curves"])
     curves = [reference["curves"][seed] for seed in seeds]
     steps = [int(step) for step in curves[0]["env_steps"]]
@@ -131,29 +175,38 @@ def compare_to_reference(reference: dict, runs: list[Run], algorithm: str | None
     ]
     if not chosen:
         raise BadInput(f"reference {reference['folder']}: no runs of algorithm {algorithm!r}")
-    for label in sorted(
-        {(run.summary.algorithm_label, run.summary.human_label or "") for run in chosen}
-    ):
+
+    def key(run: Run) -> tuple[str, str, str]:
+        return run.summary.algorithm_label, run.summary.human_label or "", run.summary.task
+
+    several_tasks = len({run.summary.task for run in chosen}) > 1
+    for label in sorted({key(run) for run in chosen}):
         done = sorted(
-            (
-                r
-                for r in chosen
-                if (r.summary.algorithm_label, r.summary.human_label or "") == label
-                and r.summary.status == "done"
-            ),
+            (r for r in chosen if key(r) == label and r.summary.status == "done"),
             key=lambda r: r.summary.seed,
         )
         if not done:
             continue
-        name = " / ".join(part for part in label if part)
-        row = _side(name, [read_curve(r.path) for r in done], [r.summary.seed for r in done], steps)
-        row["p_value"] = unpaired_p(np.array(row["final"]), np.array(theirs["final"]))
-        low, high = theirs["final_low"], theirs["final_high"]
-        row["within"] = None if low is None else bool(low <= row["final_mean"] <= high)
-        rows.append(row)
+        algorithm_label, human_label, task = label
+        name = " / ".join(part for part in (algorithm_label, human_label) if part)
+        if several_tasks:
+            name += f" on {task}"
+        seeds_done = [r.summary.seed for r in done]
+        rows.append(
+            _against(_side(name, [read_curve(r.path) for r in done], seeds_done, steps), theirs)
+        )
+        if episodes:
+            kept = _final(
+                f"{name}, first {episodes} goals",
+                seeds_done,
+                _kept_final(done, episodes),
+                len(steps),
+            )
+            rows.append(_against(kept, theirs))
     return {
         "name": reference["name"],
         "folder": reference["folder"],
+        "episodes": episodes,
         "env_steps": steps,
         "reference": theirs,
         "rows": rows,
