@@ -35,6 +35,7 @@ REPORTS = {
         *("--reference", "pvp4real*=baselines/external/pvp4real"),
         *("--reference", "hg_dagger=baselines/external/pvp4real-hg-dagger"),
         *("--reference", "bc=baselines/external/pvp4real-bc"),
+        *("--reference-episodes", "50"),
     ],
     "baselines/pvp-forms": ["--vs", "pvp4real_bc20"],
     "baselines/default-pvp": [],

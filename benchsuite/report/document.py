@@ -313,13 +313,17 @@ def describe_references(comparisons: list[dict]) -> str:
         for comparison in comparisons
         for row in [comparison["reference"], *comparison["rows"]]
     ]
-    smallest = [
-        f"{2 / math.comb(len(row['seeds']) + theirs, theirs):.2g} at {len(row['seeds'])} and "
-        f"{theirs} seeds"
-        for comparison in comparisons[:1]
-        for theirs in [len(comparison["reference"]["seeds"])]
-        for row in comparison["rows"][:1]
-    ]
+    sizes = sorted(
+        {
+            (len(row["seeds"]), len(comparison["reference"]["seeds"]))
+            for comparison in comparisons
+            for row in comparison["rows"]
+        }
+    )
+    smallest = ", ".join(
+        f"{2 / math.comb(ours + theirs, theirs):.2g} at {ours} and {theirs} seeds"
+        for ours, theirs in sizes
+    )
     episodes = comparisons[0]["episodes"]  # one --reference-episodes for all
     first_goals = (
         f' A row ending "first {episodes} goals" is the runs above it on their first '
@@ -334,7 +338,7 @@ def describe_references(comparisons: list[dict]) -> str:
         "(train): the training episodes' success, the human in the loop, last interval (mean "
         "over the seeds that recorded it). The "
         "smallest p the test can give is 2 / C(n + m, n)"
-        + (f": {smallest[0]}" if smallest else "")
+        + (f": {smallest}" if smallest else "")
         + "."
         + first_goals
         + "\n"
