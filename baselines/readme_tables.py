@@ -29,7 +29,10 @@ REPORTS = {
         *("--reference", "bc=baselines/external/pvp4real-bc"),
     ],
     "baselines/metadrive-pvp4real": ["--suite", "suites/metadrive-pvp4real.yaml"],
-    "baselines/metadrive-pvp4real-one-difference": [],
+    "baselines/metadrive-pvp4real-one-difference": [
+        *("--reference", "hg_dagger=baselines/external/pvp4real-hg-dagger"),
+        *("--reference-episodes", "50"),
+    ],
     "baselines/metadrive-driver-tolerance": [],
     "baselines/metadrive-pvp4real-authors-driver": [
         *("--reference", "pvp4real*=baselines/external/pvp4real"),

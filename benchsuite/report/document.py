@@ -318,6 +318,7 @@ def describe_references(comparisons: list[dict]) -> str:
             (len(row["seeds"]), len(comparison["reference"]["seeds"]))
             for comparison in comparisons
             for row in comparison["rows"]
+            if row["p_value"] is not None  # a side of one seed gets no test
         }
     )
     smallest = ", ".join(
