@@ -311,7 +311,8 @@ def test_a_labelled_reference_stands_beside_that_algorithm_only(tmp_path):
     ]
 
 
-def test_reference_episodes_add_each_labels_kept_evaluation_beside_the_reference(tmp_path):
+def _metadrive_copy_and_reference(tmp_path, finals: list[float]):
+    """A writable copy of baselines/metadrive and a reference folder of one final per seed."""
     import shutil
     from pathlib import Path
 
@@ -320,8 +321,13 @@ def test_reference_episodes_add_each_labels_kept_evaluation_beside_the_reference
     theirs = tmp_path / "theirs"
     theirs.mkdir()
     (theirs / "README.md").write_text("# Their PVP\n")
-    for seed in (0, 1, 2):
-        (theirs / f"seed{seed}.csv").write_text(f"env_steps,success\n25000,0.{7 + seed}\n")
+    for seed, final in enumerate(finals):
+        (theirs / f"seed{seed}.csv").write_text(f"env_steps,success\n25000,{final}\n")
+    return results, theirs
+
+
+def test_reference_episodes_add_each_labels_kept_evaluation_beside_the_reference(tmp_path):
+    results, theirs = _metadrive_copy_and_reference(tmp_path, [0.7, 0.8, 0.9])
     # pvp's seeds keep 20 goals; the first 12 count, 3, 6 and 9 of them successes
     for seed, run in enumerate(sorted(results.glob("*.pvp.imperfect.*"))):
         successes = [index < 3 * (seed + 1) for index in range(12)] + [True] * 8
@@ -349,16 +355,10 @@ def test_reference_episodes_add_each_labels_kept_evaluation_beside_the_reference
 
 def test_a_reference_gets_a_row_per_task_where_the_runs_span_several(tmp_path):
     import shutil
-    from pathlib import Path
 
     from benchsuite.report.make import make_report
 
-    results = tmp_path / "metadrive"
-    shutil.copytree(Path(__file__).resolve().parents[1] / "baselines" / "metadrive", results)
-    theirs = tmp_path / "theirs"
-    theirs.mkdir()
-    (theirs / "README.md").write_text("# Their PVP\n")
-    (theirs / "seed0.csv").write_text("env_steps,success\n25000,0.8\n")
+    results, theirs = _metadrive_copy_and_reference(tmp_path, [0.8])
     for run in results.glob("*.pvp.imperfect.*"):  # pvp's runs again, as if on another task
         copy = results / run.name.replace("metadrive-safe-v0", "metadrive-safe-lidar-v0")
         shutil.copytree(run, copy)
