@@ -34,7 +34,7 @@ from benchsuite.evaluation import (
     run_episode,
     success_rate,
 )
-from benchsuite.records import RunSpec, read_summary
+from benchsuite.records import RunSpec
 from benchsuite.registry import TASKS
 from benchsuite.tasks import Task
 
@@ -116,13 +116,22 @@ def evaluate_saved(
         return played, time.perf_counter() - start
 
 
+def kept_evaluation_file(run_dir: Path, episodes: int) -> Path:
+    """Where a run keeps an evaluation of its first `episodes` fixed goals."""
+    return run_dir / f"evaluate-{episodes}.json"
+
+
 def evaluation_record(
-    run_dir: Path, episodes: list[Episode], seconds: float, goals: Goals, until_success: bool
+    run_dir: Path,
+    episodes: list[Episode],
+    seconds: float,
+    goals: Goals,
+    until_success: bool,
+    run_final_success: float | None,
 ) -> dict:
     """What `benchsuite evaluate --json` prints (and RUN/evaluate-N.json holds): the saved
     policy's success, return and steps on the goals played, each episode's, and the run's own
-    final success beside them."""
-    recorded = read_summary(run_dir)
+    final success beside them (None for a run without a summary)."""
     return {
         "run": str(run_dir),
         "episodes": len(episodes),
@@ -132,6 +141,6 @@ def evaluation_record(
         "seconds": seconds,
         "goals": goals,
         "until_success": until_success,
-        "run_final_success": recorded.final_success if recorded else None,
+        "run_final_success": run_final_success,
         "per_episode": [dataclasses.asdict(episode) for episode in episodes],
     }

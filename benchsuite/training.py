@@ -29,6 +29,7 @@ from benchsuite.budget import Budget
 from benchsuite.control import SharedControl, Transition
 from benchsuite.errors import BadInput
 from benchsuite.evaluation import (
+    Episode,
     evaluate,
     evaluation_env,
     mean_cost,
@@ -97,6 +98,8 @@ class RunResult:
     dataset_human_steps: int = 0  # human steps of a recorded human's dataset, not in compliance
     train_cost: float | None = None  # the task's safety cost over all training steps
     recorded: list | None = None  # Minari episode buffers of the run (`record_episodes=True`)
+    final_episodes: list[Episode] = field(default_factory=list)  # the final evaluation's
+    final_episodes_s: float = 0.0  # the seconds they took to play
 
 
 class EndOnSuccess(gym.Wrapper):
@@ -195,6 +198,7 @@ class Session:
         self.stopwatch = Stopwatch()
         self._eval_env: gym.Env | None = None  # made at the first evaluation, kept for the others
         self._last_point = (0, 0, 0)  # (env steps, human steps, episodes) at the previous point
+        self._last_evaluation: tuple[list[Episode], float] = ([], 0.0)  # episodes, seconds
         with self.timing("env"):
             self.obs, _ = self.env.reset(seed=seed)
         self.env.action_space.seed(seed)
@@ -290,6 +294,7 @@ class Session:
         with self.timing("evaluation"), torch.no_grad():
             if self._eval_env is None:
                 self._eval_env = evaluation_env(self.task, self.budget.horizon)
+            start = time.perf_counter()
             results = evaluate(
                 self.algorithm.act,
                 self.task,
@@ -298,6 +303,7 @@ class Session:
                 self.budget.eval_until_success,
                 self._eval_env,
             )
+            self._last_evaluation = (results, time.perf_counter() - start)
         human_steps = self.human_steps
         self.curve.append(
             curve_point(
@@ -338,6 +344,8 @@ class Session:
             dataset_human_steps=self.dataset_human_steps,
             train_cost=self.train_cost,
             recorded=self.recorder.finish() if self.recorder is not None else None,
+            final_episodes=self._last_evaluation[0],
+            final_episodes_s=self._last_evaluation[1],
         )
 
 

@@ -197,6 +197,27 @@ def test_a_suite_runs_on_two_workers_writes_its_files_and_resumes(tmp_path):
     assert report_json["executions"] == [execution]  # the second command trained nothing
 
 
+def test_a_final_evaluation_of_its_own_size_is_kept_as_what_evaluate_plays(tmp_path):
+    """A run whose final evaluation plays `final_eval_episodes` goals keeps them per goal as
+    RUN/evaluate-N.json: the record `benchsuite evaluate RUN --episodes N --json` writes from
+    the saved policy, but for the seconds. A run without the field keeps none."""
+    path = _suite(tmp_path, "pvp: {algo: pvp}\n")
+    one = ["--set", "seeds=1", "--set", "humans={careful: {model: simulated}}"]
+    one += ["--set", "budget.horizon=50"]
+    done = _run(path, tmp_path / "kept", *one, "--set", "budget.final_eval_episodes=3")
+    assert done.returncode == 0, done.stdout + done.stderr
+    (run,) = _run_dirs(tmp_path / "kept" / "t")
+    assert [p.name for p in run.glob("evaluate-*.json")] == ["evaluate-3.json"]
+    kept = json.loads((run / "evaluate-3.json").read_text())
+    again = run_cli("evaluate", str(run), "--episodes", "3", "--json")
+    assert again.returncode == 0, again.stderr
+    assert kept["seconds"] > 0
+    assert {**kept, "seconds": None} == {**json.loads(again.stdout), "seconds": None}
+    assert kept["run_final_success"] == read_summary(run).final_success == kept["success"]
+    plain = _run(path, tmp_path / "plain", *one)
+    assert plain.returncode == 0 and not list((tmp_path / "plain").rglob("evaluate-*.json"))
+
+
 def test_a_failing_run_is_saved_as_failed_and_the_others_complete(tmp_path):
     # an absurd learning rate makes PVP's losses non-finite: the session stops the run
     path = _suite(tmp_path, "boom: {algo: pvp, learning_rate: 1.0e+30}\nexpert: {algo: expert}\n")

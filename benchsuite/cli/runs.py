@@ -245,6 +245,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
+    from benchsuite.records import read_summary
     from benchsuite.saved import (
         evaluate_saved,
         evaluation_record,
@@ -257,7 +258,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         return _evaluate_video(args, run_dir)
     episodes, seconds = evaluate_saved(run_dir, args.episodes, args.until_success, args.goals)
     until_success = plays_until_success(read_spec(run_dir).budget, args.until_success)
-    report = evaluation_record(run_dir, episodes, seconds, args.goals, until_success)
+    recorded = read_summary(run_dir)
+    final_success = recorded.final_success if recorded else None
+    report = evaluation_record(run_dir, episodes, seconds, args.goals, until_success, final_success)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0

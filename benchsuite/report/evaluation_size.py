@@ -20,7 +20,12 @@ from benchsuite.budget import Budget
 from benchsuite.errors import BadInput
 from benchsuite.files import read_json, write_json
 from benchsuite.report.runs import Run, load_runs
-from benchsuite.saved import POLICY_FILES, evaluate_saved, evaluation_record
+from benchsuite.saved import (
+    POLICY_FILES,
+    evaluate_saved,
+    evaluation_record,
+    kept_evaluation_file,
+)
 from benchsuite.verdicts.evaluation_size import (
     VarianceSplit,
     best_episodes,
@@ -29,10 +34,6 @@ from benchsuite.verdicts.evaluation_size import (
     variance_split,
 )
 from benchsuite.verdicts.power import seeds_at_spread
-
-
-def evaluation_file(run: Run, episodes: int) -> Path:
-    return run.path / f"evaluate-{episodes}.json"
 
 
 def kept_evaluation(run: Run, episodes: int) -> dict | None:
@@ -46,7 +47,7 @@ def kept_evaluation(run: Run, episodes: int) -> dict | None:
     )
     until_success = _budget(run).eval_until_success
     for length in (length for length in lengths if length >= episodes):
-        record = read_json(evaluation_file(run, length))
+        record = read_json(kept_evaluation_file(run.path, length))
         if (
             record.get("goals") == "fixed"
             and record.get("until_success", until_success) == until_success
@@ -75,8 +76,10 @@ def played(run: Run, episodes: int, on_play: Callable[[Run], None] | None = None
         on_play(run)
     episodes_played, seconds = evaluate_saved(run.path, episodes)
     until_success = _budget(run).eval_until_success
-    record = evaluation_record(run.path, episodes_played, seconds, "fixed", until_success)
-    write_json(evaluation_file(run, episodes), record)
+    record = evaluation_record(
+        run.path, episodes_played, seconds, "fixed", until_success, run.summary.final_success
+    )
+    write_json(kept_evaluation_file(run.path, episodes), record)
     return record
 
 

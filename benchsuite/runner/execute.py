@@ -39,7 +39,8 @@ from benchsuite.records import (
 from benchsuite.registry import TASKS
 from benchsuite.report.logs import EXECUTIONS_FILE
 from benchsuite.runner.tracking import write_events
-from benchsuite.training import train
+from benchsuite.saved import evaluation_record, kept_evaluation_file
+from benchsuite.training import RunResult, train
 
 
 class RunPruned(Exception):
@@ -146,6 +147,8 @@ def execute_run(
         if options.tensorboard:
             write_events(run_dir, result.curve, result.train_log)
         model.save(run_dir / "model")
+        if spec.budget.final_eval_episodes is not None:
+            keep_final_evaluation(run_dir, spec, result)
         summary = run_summary(spec, result)
     except RunInterrupted:
         claim.release()
@@ -165,6 +168,21 @@ def execute_run(
     write_summary(run_dir, summary)
     claim.release()
     return summary
+
+
+def keep_final_evaluation(run_dir: Path, spec: RunSpec, result: RunResult) -> None:
+    """RUN/evaluate-N.json of a run whose final evaluation plays its own N goals: what
+    `benchsuite evaluate RUN --episodes N --json` writes, without playing them again."""
+    episodes = result.final_episodes
+    record = evaluation_record(
+        run_dir,
+        episodes,
+        result.final_episodes_s,
+        "fixed",
+        spec.budget.eval_until_success,
+        result.curve[-1].success,
+    )
+    write_json(kept_evaluation_file(run_dir, len(episodes)), record)
 
 
 def _reporter(queue, run_id: str) -> Callable | None:
