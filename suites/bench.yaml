@@ -10,6 +10,9 @@ budget:
   # success is what it ranks: evaluation episodes end at their first success (the same
   # success; the return is that up to it, where the paper plays the full horizon)
   eval_until_success: true
+  # the final evaluation, the one verdicts read, plays 50 goals, the curve's other points 10:
+  # the least CPU per unit of precision (docs/suites.md, "The final evaluation's size")
+  final_eval_episodes: 50
 humans:
   imperfect: {model: simulated, epsilon: 0.05, kappa: 0.1}
 algorithms:
