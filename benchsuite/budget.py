@@ -35,10 +35,12 @@ class Budget(BaseModel):
         once more at the end of the run)."""
         return env_steps % self.eval_every == 0
 
-    def episodes_at(self, env_steps: int) -> int:
-        """The evaluation goals played at `env_steps`: the final evaluation's at the end of
-        the budget, eval_episodes before it."""
-        if env_steps >= self.env_steps and self.final_eval_episodes is not None:
+    @property
+    def final_episodes(self) -> int:
+        """The goals of a run's final evaluation, the one at its end, however early it ends
+        (bc's, at the end of its demonstrations); the curve's other points play
+        eval_episodes."""
+        if self.final_eval_episodes is not None:
             return self.final_eval_episodes
         return self.eval_episodes
 

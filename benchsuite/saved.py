@@ -104,7 +104,7 @@ def evaluate_saved(
     algorithm, task, spec = load_policy(run_dir)
     budget = spec.budget
     until_success = plays_until_success(budget, until_success)
-    count = episodes or budget.episodes_at(budget.env_steps)
+    count = episodes or budget.final_episodes
     horizon = budget.horizon
     env = evaluation_env(task, horizon) if goals == "fixed" else task.make_env(spec.seed, horizon)
     with contextlib.closing(env):

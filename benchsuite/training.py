@@ -234,7 +234,7 @@ class Session:
         demonstrations). Resets at an episode's end. The policy is evaluated when a step
         begins on an `eval_every` boundary, so that it has learned from the step before."""
         if self.budget.evaluates_at(self.env_steps):
-            self._evaluate()
+            self._evaluate(self.budget.eval_episodes)
         if self.on_progress is not None and self.env_steps % 250 == 0:
             self.on_progress(self.env_steps, self.curve[-1].success if self.curve else None)
         if action is not None and not np.isfinite(action).all():
@@ -288,7 +288,9 @@ class Session:
             raise TrainingDiverged(f"non-finite {', '.join(bad)} at env step {self.env_steps}")
         self.train_log.append({"env_steps": self.env_steps, **values})
 
-    def _evaluate(self) -> None:
+    def _evaluate(self, episodes: int) -> None:
+        """The curve's point at this env step: the policy alone on the first `episodes`
+        fixed goals."""
         if self.curve and self.curve[-1].env_steps == self.env_steps:
             return
         with self.timing("evaluation"), torch.no_grad():
@@ -298,7 +300,7 @@ class Session:
             results = evaluate(
                 self.algorithm.act,
                 self.task,
-                self.budget.episodes_at(self.env_steps),
+                episodes,
                 self.budget.horizon,
                 self.budget.eval_until_success,
                 self._eval_env,
@@ -329,7 +331,7 @@ class Session:
 
     def result(self, gamma: float = 0.99) -> RunResult:
         """The run's figures; evaluates the final policy first."""
-        self._evaluate()
+        self._evaluate(self.budget.final_episodes)
         wall = self.stopwatch.wall()
         compliance = self.control.log.figures(gamma=gamma) if self.control is not None else None
         return RunResult(

@@ -237,7 +237,8 @@ def test_an_evaluation_until_success_has_the_same_success_and_stops_at_it():
 
 def test_the_final_evaluation_plays_its_own_number_of_goals(monkeypatch):
     """final_eval_episodes: the curve's points play eval_episodes goals, the final point its
-    own count; the default leaves it out of the recorded budget (run ids unchanged)."""
+    own count, also where a run ends before its budget (bc, after its demonstrations); the
+    default leaves it out of the recorded budget (run ids unchanged)."""
     from benchsuite import training
 
     played = []
@@ -251,6 +252,10 @@ def test_the_final_evaluation_plays_its_own_number_of_goals(monkeypatch):
     budget = Budget(env_steps=40, eval_every=20, eval_episodes=1, final_eval_episodes=3, horizon=10)
     _, result = train(TASKS.get("reach-v3"), {"algo": "expert"}, {}, budget, 0)
     assert played == [1, 1, 3] and [p.env_steps for p in result.curve] == [0, 20, 40]
+    played.clear()
+    bc = {"algo": "bc", "demo_steps": 20, "updates_per_fit": 2, "hidden": [8]}
+    _, result = train(TASKS.get("reach-v3"), bc, {}, budget, 0)
+    assert played == [1, 3] and [p.env_steps for p in result.curve] == [0, 20]
     assert "final_eval_episodes" not in Budget(env_steps=40, eval_every=20).recorded()
     assert budget.recorded()["final_eval_episodes"] == 3
 

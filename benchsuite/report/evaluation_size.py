@@ -156,7 +156,7 @@ def _run_times(run: Run, record: dict) -> tuple[float, float, float | None]:
     seconds, the curve's other evaluations' share of the first): the run's own timers where
     its summary has them (the mean episode over its evaluations), else the replay's."""
     budget = _budget(run)
-    final = budget.episodes_at(budget.env_steps)
+    final = budget.final_episodes
     evaluation_s = (run.summary.time_s or {}).get("evaluation")
     if evaluation_s is None:
         episode_s, curve_s = record["seconds"] / record["episodes"], None
@@ -187,7 +187,7 @@ def _pair_row(by_key, labels, human, episodes, on_play) -> dict | None:
                 run_s, episode_s, share = _run_times(run, record)
                 times.append((run_s, episode_s))
                 shares += [] if share is None else [share]
-                final = _budget(run).episodes_at(_budget(run).env_steps)
+                final = _budget(run).final_episodes
                 finals.add(final)
                 if final <= episodes:
                     compared += 1

@@ -105,9 +105,9 @@ class TeleopSession(Session):
             }
         )
 
-    def _evaluate(self) -> None:
+    def _evaluate(self, episodes: int) -> None:
         self.show("evaluating")
-        super()._evaluate()
+        super()._evaluate(episodes)
 
 
 def _floats(values) -> list[float]:
