@@ -414,3 +414,38 @@ def test_each_seeds_success_shows_the_decimals_its_evaluation_has():
 
     assert seed_values([0.3, 0.7000000000000001, 1.0]) == "0.3, 0.7, 1.0"  # 10 episodes
     assert seed_values([0.32, 0.3, 0.4]) == "0.32, 0.30, 0.40"  # 50: 0.32 is not 0.3
+
+
+def test_a_label_without_a_seed_on_every_task_gets_no_iqm_and_the_report_still_draws(tmp_path):
+    """The IQM and rliable's figures read (seeds, tasks) matrices over the seeds every task
+    has: a label whose tasks share no seed has none, so it gets no IQM (its per-task rows
+    stay), and the other labels' figures are drawn."""
+    folder = tmp_path / "suite"
+    runs = [("pvp", TASKS[0], 0), ("pvp", TASKS[1], 1)]
+    runs += [("bc", task, seed) for task in TASKS[:2] for seed in (0, 1)]
+    for algorithm, task, seed in runs:
+        summary = {
+            "run_id": f"{task}.{algorithm}.careful.s{seed}",
+            "suite": "suite",
+            "algorithm_label": algorithm,
+            "algorithm_name": algorithm,
+            "task": task,
+            "human_label": "careful",
+            "seed": seed,
+            "status": "done",
+            "final_success": 0.5,
+            "final_return": 500.0,
+            "wall_s": 10.0,
+        }
+        write_run(folder, summary, {"algo": algorithm})
+    out = run_cli("report", str(folder), "--format", "json")
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    rows = {row["algorithm"]: row for row in report["leaderboard"]}
+    assert rows["pvp"]["iqm_success"] is None and rows["pvp"]["runs"] == 2
+    assert rows["bc"]["iqm_success"] == pytest.approx(0.5)
+    assert {(e["algorithm"], e["task"]) for e in report["per_task"]} >= {
+        ("pvp", TASKS[0]),
+        ("pvp", TASKS[1]),
+    }
+    assert (folder / "report" / "aggregates.png").stat().st_size > 10_000

@@ -74,12 +74,13 @@ MEANS = (
 
 
 def score_matrix(runs: list[RunSummary]) -> np.ndarray:
-    """(seeds, tasks) of final success, over the seeds that every task has."""
+    """(seeds, tasks) of final success, over the seeds that every task has (none: no rows)."""
     by_task: dict[str, dict[int, float]] = defaultdict(dict)
     for run in runs:
         by_task[run.task][run.seed] = run.score
     seeds = sorted(set.intersection(*(set(seeds) for seeds in by_task.values())))
-    return np.array([[by_task[task][seed] for task in sorted(by_task)] for seed in seeds])
+    rows = [[by_task[task][seed] for task in sorted(by_task)] for seed in seeds]
+    return np.array(rows).reshape(len(seeds), len(by_task))
 
 
 def several_humans(summaries: list[RunSummary]) -> bool:
@@ -117,9 +118,9 @@ def leaderboard(summaries: list[RunSummary]) -> list[dict]:
             failed=sum(run.status == "failed" for run in runs),
         )
         if done:
-            row["iqm_success"], row["ci_low"], row["ci_high"] = iqm_with_interval(
-                score_matrix(done)
-            )
+            scores = score_matrix(done)
+            if len(scores):  # no seed on every task: no IQM over runs x tasks
+                row["iqm_success"], row["ci_low"], row["ci_high"] = iqm_with_interval(scores)
             row.update({key: _mean(done, key) for key in MEANS})
             row["mean_return"] = _mean(done, "final_return")
             with_human = [run for run in done if run.human_label is not None]

@@ -55,10 +55,13 @@ def write_plots(out: Path, runs: list[Run], report: dict) -> list[Path]:
 
 
 def _matrices(canvas: Canvas) -> dict[str, np.ndarray]:
-    return {
+    """Each label's (seeds, tasks) final success; a label without a seed on every task has
+    none, so it is left out."""
+    matrices = {
         label: score_matrix([run.summary for run in runs])
         for label, runs in canvas.by_label(canvas.runs).items()
     }
+    return {label: scores for label, scores in matrices.items() if len(scores)}
 
 
 def aggregates(canvas: Canvas) -> Path:
