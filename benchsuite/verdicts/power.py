@@ -36,17 +36,30 @@ def seeds_for_power(
         return None
     sigma = math.sqrt(float(differences.var(axis=0, ddof=1).mean()))
     differing = 1.0 if delta is not None else np.count_nonzero(differences) / differences.size
-    return seeds_at_spread(sigma, target, tasks, level, power, differing)
+    # against the observed difference, the tasks keep their own: their spread about 0 widens
+    # the test's null as much as the seeds' spread does
+    task_means = differences.mean(axis=0)
+    null_sigma = None if delta is not None else math.sqrt(sigma**2 + float(np.mean(task_means**2)))
+    return seeds_at_spread(sigma, target, tasks, level, power, differing, null_sigma)
 
 
 def seeds_at_spread(
-    sigma: float, target: float, tasks: int, level: float, power: float, differing: float = 1.0
+    sigma: float,
+    target: float,
+    tasks: int,
+    level: float,
+    power: float,
+    differing: float = 1.0,
+    null_sigma: float | None = None,
 ) -> int:
     """Seeds per cell for `power` at `level` against a difference `target` on each of `tasks`
     tasks, when a pair's difference spreads by `sigma` within a task and a share `differing`
-    of the pairs differ at all (the exact test's floor counts only those)."""
+    of the pairs differ at all (the exact test's floor counts only those). The sign-flip
+    test's null spreads by a pair's root mean square, `null_sigma` (default: that of `target`
+    on every task, hypot(sigma, target))."""
     z_level = scipy.stats.norm.isf(level / 2.0)
     z_power = scipy.stats.norm.ppf(power)
-    pairs = ((z_power * sigma + z_level * math.hypot(sigma, target)) / target) ** 2
+    null = math.hypot(sigma, target) if null_sigma is None else null_sigma
+    pairs = ((z_power * sigma + z_level * null) / target) ** 2
     exact = math.ceil(fewest_pairs(level) / (tasks * differing))
     return max(math.ceil(pairs / tasks), exact)
