@@ -98,8 +98,8 @@ class RunResult:
     dataset_human_steps: int = 0  # human steps of a recorded human's dataset, not in compliance
     train_cost: float | None = None  # the task's safety cost over all training steps
     recorded: list | None = None  # Minari episode buffers of the run (`record_episodes=True`)
-    final_episodes: list[Episode] = field(default_factory=list)  # the final evaluation's
-    final_episodes_s: float = 0.0  # the seconds they took to play
+    final_evaluation: list[Episode] = field(default_factory=list)  # its episodes, per goal
+    final_evaluation_s: float = 0.0  # the seconds they took to play
 
 
 class EndOnSuccess(gym.Wrapper):
@@ -346,8 +346,8 @@ class Session:
             dataset_human_steps=self.dataset_human_steps,
             train_cost=self.train_cost,
             recorded=self.recorder.finish() if self.recorder is not None else None,
-            final_episodes=self._last_evaluation[0],
-            final_episodes_s=self._last_evaluation[1],
+            final_evaluation=self._last_evaluation[0],
+            final_evaluation_s=self._last_evaluation[1],
         )
 
 

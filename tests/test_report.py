@@ -26,21 +26,11 @@ def results(tmp_path):
             for seed in SEEDS:
                 success = float(np.clip(level + rng.normal(0, 0.25), 0, 1).round(1))
                 summary = {
-                    "run_id": f"{task}.{algorithm}.careful.s{seed}",
-                    "suite": "suite",
-                    "algorithm_label": algorithm,
-                    "algorithm_name": algorithm,
-                    "task": task,
-                    "human_label": "careful",
-                    "seed": seed,
-                    "status": "done",
-                    "final_success": success,
-                    "final_return": 1000 * success,
+                    **done_summary(algorithm, task, seed, success),
                     "human_steps": int(rng.integers(100, 900)),
                     "intervention_rate": float(rng.uniform()),
                     "violations_discounted": float(rng.uniform(0, 3)),
                     "bound_holds": bool(rng.uniform() < 0.7),
-                    "wall_s": 10.0,
                 }
                 table[(algorithm, task, seed)] = summary
                 write_run(folder, summary, {"algo": algorithm})
@@ -53,6 +43,23 @@ def results(tmp_path):
     }
     write_run(folder, failed, {"algo": "pvp"})
     return folder, table
+
+
+def done_summary(algorithm: str, task: str, seed: int, success: float) -> dict:
+    """A finished run's summary.json of made-up figures, with the human `careful`."""
+    return {
+        "run_id": f"{task}.{algorithm}.careful.s{seed}",
+        "suite": "suite",
+        "algorithm_label": algorithm,
+        "algorithm_name": algorithm,
+        "task": task,
+        "human_label": "careful",
+        "seed": seed,
+        "status": "done",
+        "final_success": success,
+        "final_return": 1000 * success,
+        "wall_s": 10.0,
+    }
 
 
 def write_run(folder, summary: dict, algorithm: dict, started: str = "2026-12-16T10:00:00+0000"):
@@ -424,20 +431,7 @@ def test_a_label_without_a_seed_on_every_task_gets_no_iqm_and_the_report_still_d
     runs = [("pvp", TASKS[0], 0), ("pvp", TASKS[1], 1)]
     runs += [("bc", task, seed) for task in TASKS[:2] for seed in (0, 1)]
     for algorithm, task, seed in runs:
-        summary = {
-            "run_id": f"{task}.{algorithm}.careful.s{seed}",
-            "suite": "suite",
-            "algorithm_label": algorithm,
-            "algorithm_name": algorithm,
-            "task": task,
-            "human_label": "careful",
-            "seed": seed,
-            "status": "done",
-            "final_success": 0.5,
-            "final_return": 500.0,
-            "wall_s": 10.0,
-        }
-        write_run(folder, summary, {"algo": algorithm})
+        write_run(folder, done_summary(algorithm, task, seed, 0.5), {"algo": algorithm})
     out = run_cli("report", str(folder), "--format", "json")
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)

@@ -173,11 +173,11 @@ def execute_run(
 def keep_final_evaluation(run_dir: Path, spec: RunSpec, result: RunResult) -> None:
     """RUN/evaluate-N.json of a run whose final evaluation plays its own N goals: what
     `benchsuite evaluate RUN --episodes N --json` writes, without playing them again."""
-    episodes = result.final_episodes
+    episodes = result.final_evaluation
     record = evaluation_record(
         run_dir,
         episodes,
-        result.final_episodes_s,
+        result.final_evaluation_s,
         "fixed",
         spec.budget.eval_until_success,
         result.curve[-1].success,
